@@ -1,0 +1,171 @@
+# labels.py - turn Lark's syntax errors into messages that say what was expected
+"""Syntax-error diagnosis.
+
+Lark reports the token it did not expect and the terminals it would have taken. We turn that
+into a sentence, name the terminals as the user writes them, and for the common mistakes
+(recognised with ``UnexpectedInput.match_examples`` on small bad programs) add a specific hint.
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import re
+
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from ..errors import Diagnostic
+
+__all__ = ["diagnose", "EXAMPLES"]
+
+DIRECTIONS = ("x", "y", "z", "ax", "ay", "az")
+
+# Labelled examples of common mistakes: each label maps to programs that make that mistake at
+# their last token. Lark matches a new error against the parser state these examples end in.
+EXAMPLES: dict[str, list[str]] = {
+    "unclosed_brace": [
+        "frame f { origin at tool",
+        "robot { rate 50 Hz",
+        "task t { move compliantly in f { x: velocity 0 mm/s }",
+        "move compliantly in f { x: velocity 0 mm/s y: force 1 N",
+        "world w { a = 1",
+    ],
+    "missing_unit": [
+        "robot { rate 50 Hz/ }",
+        "param p = 10 mm/",
+    ],
+    "direction_colon": [
+        "move compliantly in f { x velocity 0 mm/s }",
+        "move compliantly in f { x: velocity 0 mm/s y force 10 N }",
+    ],
+    "missing_until_arrow": [
+        "move compliantly in f { x: velocity 1 mm/s } until { time > 1 s done }",
+        'move compliantly in f { x: velocity 1 mm/s } until { time > 1 s fail "x" }',
+    ],
+    "directive_kind": [
+        "move compliantly in f { x: speed 0 mm/s }",
+        "move compliantly in f { x: velocity 0 mm/s y: forse 10 N }",
+        "move compliantly in f { x: tracking on velocity }",
+    ],
+}
+
+
+def _terminal_text(parser, name: str) -> str:
+    """How a terminal looks in a program: keywords and punctuation as written."""
+    special = {"NAME": "a name", "NUMBER": "a number", "UNIT": "a unit", "STRING": "a string",
+               "$END": "the end of the program"}
+    if name in special:
+        return special[name]
+    try:
+        pattern = parser.get_terminal(name).pattern
+    except (KeyError, AttributeError):
+        return name.lower()
+    if pattern.type == "str":
+        return f"`{pattern.value}`"
+    return name.lower()
+
+
+def _keyword_values(parser, names) -> list[str]:
+    out = []
+    for name in names:
+        try:
+            pattern = parser.get_terminal(name).pattern
+        except (KeyError, AttributeError):
+            continue
+        if pattern.type == "str" and re.fullmatch(r"[a-z_]+", pattern.value):
+            out.append(pattern.value)
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _example_parser():
+    from .parser import load_grammar
+    return load_grammar()
+
+
+def _label(exc: UnexpectedInput) -> str | None:
+    parser = _example_parser()
+    try:
+        return exc.match_examples(parser.parse, EXAMPLES, use_accepts=True)
+    except Exception:  # a grammar change that breaks an example must not hide the real error
+        return None
+
+
+def _expected_list(parser, expected) -> str:
+    words = sorted({_terminal_text(parser, e) for e in expected if not e.startswith("__")})
+    if len(words) > 8:
+        words = words[:8] + ["…"]
+    return ", ".join(words)
+
+
+def diagnose(exc: UnexpectedInput, text: str, path: str) -> Diagnostic:
+    """One diagnostic for a syntax error: place, what was found, what was expected, a hint."""
+    parser = _example_parser()
+    line, col = getattr(exc, "line", 0) or 0, getattr(exc, "column", 0) or 0
+
+    if isinstance(exc, UnexpectedCharacters):
+        char = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else ""
+        if char == '"':
+            return Diagnostic("unterminated string", line, col, path,
+                              hint='close the string with `"` on the same line')
+        return Diagnostic(f"unexpected character `{char}`", line, col, path,
+                          hint=_chars_hint(parser, exc, char))
+
+    if isinstance(exc, UnexpectedEOF) or (isinstance(exc, UnexpectedToken) and exc.token.type == "$END"):
+        expected = getattr(exc, "expected", None) or getattr(exc, "accepts", None) or set()
+        lines = text.splitlines() or [""]
+        line = len(lines)
+        col = len(lines[-1]) + 1
+        if "RBRACE" in expected:
+            return Diagnostic("unexpected end of the program: a `{` is not closed", line, col, path,
+                              hint="add the missing `}`; every `{` needs its `}`")
+        return Diagnostic("unexpected end of the program", line, col, path,
+                          hint=f"expected {_expected_list(parser, expected)}")
+
+    assert isinstance(exc, UnexpectedToken)
+    token = exc.token
+    expected = exc.accepts or exc.expected
+    found = f"`{token}`" if token.type != "$END" else "the end of the program"
+    message = f"unexpected {found}"
+    hint = f"expected {_expected_list(parser, expected)}"
+    end_col = col + len(str(token))
+
+    label = _label(exc)
+    keywords = _keyword_values(parser, expected)
+    close = difflib.get_close_matches(str(token), keywords, n=1, cutoff=0.6) if token.type == "NAME" else []
+
+    if close:
+        message = f"unknown word `{token}`"
+        hint = f"did you mean `{close[0]}`?"
+    elif label == "unclosed_brace" or ("RBRACE" in expected and token.type in {"MOVE", "TASK", "FRAME", "ROBOT", "PARAM", "RUN", "WORLD"}):
+        message = f"unexpected {found}: the block before it is not closed"
+        hint = "add the missing `}`; every `{` needs its `}`"
+    elif label == "direction_colon":
+        hint = f"write the direction with a colon, e.g. `{_prev_name(text, exc)}: velocity 0 mm/s`"
+    elif label == "missing_until_arrow":
+        hint = "each line of an `until { … }` block reads `condition => outcome`"
+    elif label == "directive_kind" or token.type == "NAME" and {"VELOCITY", "FORCE", "TRACK"} <= set(expected):
+        hint = "a direction is `velocity <value>`, `force <value> [using LAW]` or `track on velocity|force`"
+    elif token.type == "NAME" and _after_number(text, token):
+        message = f"unknown unit `{token}`"
+        hint = "units are mm, cm, m, um, N, kN, mN, s, ms, min, Hz, kHz, rad, mrad, deg, % and products or quotients of them, e.g. `mm/s`, `N*mm`, `rad/(N*mm)`"
+    elif token.type == "NAME" and str(token) not in DIRECTIONS and "COLON" in expected:
+        hint = f"directions are {', '.join(DIRECTIONS)}"
+    return Diagnostic(message, line, col, path, hint=hint, end_col=end_col)
+
+
+def _after_number(text: str, token) -> bool:
+    before = text[: token.start_pos].rstrip(" \t")
+    return bool(re.search(r"[0-9.]$", before)) or bool(re.search(r"[0-9.]\s*[A-Za-z%/()*^0-9]*[*/]$", before))
+
+
+def _prev_name(text: str, exc) -> str:
+    match = re.search(r"([A-Za-z_]\w*)\s*$", text[: exc.token.start_pos])
+    return match.group(1) if match else "x"
+
+
+def _chars_hint(parser, exc: UnexpectedCharacters, char: str) -> str:
+    allowed = getattr(exc, "allowed", None) or set()
+    if allowed:
+        return f"expected {_expected_list(parser, allowed)}"
+    return "this character has no meaning in ctl_lang"

@@ -1,0 +1,321 @@
+# parser.py - program text -> syntax tree: grammar loading, the Transformer, syntax errors
+"""Parse ctl_lang source into the frozen syntax tree of :mod:`ctl_lang.syntax.ast`.
+
+The grammar is ``grammar/ctl.lark``, shipped inside the package; it is loaded once per process
+(and Lark caches the built LALR tables on disk). Syntax errors become :class:`CtlSyntaxError`
+with the place, what was found, what was expected, and a hint for the common mistakes.
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import os
+from importlib import resources
+from pathlib import Path
+
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+
+from ..errors import CtlSyntaxError
+from . import ast
+
+__all__ = ["parse", "load_grammar", "grammar_text", "is_complete"]
+
+_SOURCE_GRAMMAR = Path(__file__).resolve().parents[3] / "grammar" / "ctl.lark"
+
+
+def grammar_text() -> str:
+    """The grammar, from the installed package if it is there, else from the source tree."""
+    packaged = resources.files("ctl_lang").joinpath("grammar/ctl.lark")
+    if packaged.is_file():
+        return packaged.read_text(encoding="utf-8")
+    return _SOURCE_GRAMMAR.read_text(encoding="utf-8")
+
+
+@functools.lru_cache(maxsize=None)
+def load_grammar() -> Lark:
+    """The LALR parser, built once per process (its tables are cached on disk by Lark)."""
+    return Lark(
+        grammar_text(),
+        parser="lalr",
+        strict=True,
+        propagate_positions=True,
+        maybe_placeholders=True,
+        cache=_cache_path(),
+    )
+
+
+def _cache_path():
+    # Lark's cache keys on the grammar and options; a per-user file avoids clashes between users.
+    folder = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "ctl_lang"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        return str(folder / "grammar.lark.cache")
+    except OSError:
+        return True  # fall back to Lark's own temporary-folder cache
+
+
+# ---- parse tree -> AST -----------------------------------------------------------------------
+
+def _span(meta) -> ast.Span:
+    if getattr(meta, "empty", True) and not hasattr(meta, "line"):
+        return ast.NOWHERE
+    return ast.Span(meta.line, meta.column, meta.end_line, meta.end_column,
+                    meta.start_pos, meta.end_pos)
+
+
+def _tok_span(tok: Token) -> ast.Span:
+    return ast.Span(tok.line, tok.column, tok.end_line, tok.end_column, tok.start_pos, tok.end_pos)
+
+
+def _kw(items, cls):
+    return tuple(i for i in items if isinstance(i, cls))
+
+
+@v_args(meta=True)
+class _ToAst(Transformer):
+    """Builds AST nodes bottom-up; one method per grammar rule or alias."""
+
+    # statements
+    def start(self, meta, items):
+        return ast.Program(tuple(items), _span(meta))
+
+    def world_stmt(self, meta, items):
+        target, *rest = items
+        params = rest[0] if rest and rest[0] is not None else ()
+        if target.type == "STRING":
+            return ast.WorldStmt(None, target[1:-1], params, _span(meta))
+        return ast.WorldStmt(str(target), None, params, _span(meta))
+
+    def world_params(self, meta, items):
+        return tuple(items)
+
+    def kwarg(self, meta, items):
+        return ast.Kwarg(str(items[0]), items[1], _span(meta))
+
+    def robot_stmt(self, meta, items):
+        return ast.RobotStmt(tuple(items), _span(meta))
+
+    def position_loop(self, meta, items):
+        return ast.PositionLoop(tuple(items), _span(meta))
+
+    def compliance(self, meta, items):
+        if len(items) == 1 and not isinstance(items[0], ast.DirValue):
+            return ast.Compliance(items[0], (), _span(meta))
+        return ast.Compliance(None, tuple(items), _span(meta))
+
+    def dir_value(self, meta, items):
+        return ast.DirValue(str(items[0]), items[1], _span(meta))
+
+    def setting(self, meta, items):
+        return ast.Setting(items[0], items[1], _span(meta))
+
+    def limit(self, meta, items):
+        return ast.Limit(items[0], items[1], _span(meta))
+
+    def _keyword(self, meta, items):
+        return str(items[0])
+
+    setting_key = limit_kind = subject = track_source = compare_op = measure_kind = _keyword
+
+    def param_stmt(self, meta, items):
+        return ast.ParamStmt(str(items[0]), items[1], _span(meta))
+
+    def frame_stmt(self, meta, items):
+        return ast.FrameStmt(str(items[0]), tuple(items[1:]), _span(meta))
+
+    def origin_tool(self, meta, items):
+        return ast.OriginTool(_span(meta))
+
+    def origin_world(self, meta, items):
+        return ast.OriginWorld(items[0], items[1], _span(meta))
+
+    def orientation_tracked(self, meta, items):
+        return ast.Orientation("tracked", None, _span(meta))
+
+    def orientation_tool(self, meta, items):
+        return ast.Orientation("tool", None, _span(meta))
+
+    def orientation_world(self, meta, items):
+        return ast.Orientation("world", items[0] if items else None, _span(meta))
+
+    def constraint(self, meta, items):
+        return ast.Constraint(items[0], _span(meta))
+
+    def feedforward(self, meta, items):
+        return ast.Feedforward(str(items[0]), items[1], len(items) > 2, _span(meta))
+
+    def in_world(self, meta, items):
+        return True
+
+    def task_stmt(self, meta, items):
+        name = str(items[0])
+        params = ()
+        body = items[1:]
+        if body and isinstance(body[0], tuple):
+            params, body = body[0], body[1:]
+        elif body and body[0] is None:
+            body = body[1:]
+        return ast.TaskStmt(name, params, tuple(body), _span(meta))
+
+    def task_params(self, meta, items):
+        return tuple(i for i in items if i is not None)
+
+    def task_param(self, meta, items):
+        return ast.TaskParam(str(items[0]), items[1] if len(items) > 1 else None, _span(meta))
+
+    def run_stmt(self, meta, items):
+        args = items[1] if len(items) > 1 and items[1] is not None else ()
+        return ast.RunStmt(str(items[0]), args, _span(meta))
+
+    def call_args(self, meta, items):
+        return tuple(i for i in items if i is not None)
+
+    def call_arg(self, meta, items):
+        if len(items) == 2:
+            return ast.CallArg(str(items[0]), items[1], _span(meta))
+        return ast.CallArg(None, items[0], _span(meta))
+
+    # moves
+    def move_stmt(self, meta, items):
+        frame = str(items[0])
+        until = items[-1] if items[1:] and isinstance(items[-1], ast.Until) else None
+        body = tuple(i for i in items[1:] if not isinstance(i, ast.Until))
+        return ast.MoveStmt(frame, body, until, _span(meta))
+
+    def velocity_dir(self, meta, items):
+        return ast.VelocityDir(str(items[0]), items[1], _span(meta))
+
+    def force_dir(self, meta, items):
+        law = items[2] if len(items) > 2 else None
+        return ast.ForceDir(str(items[0]), items[1], law, _span(meta))
+
+    def track_dir(self, meta, items):
+        law = items[2] if len(items) > 2 else None
+        return ast.TrackDir(str(items[0]), items[1], law, _span(meta))
+
+    def law(self, meta, items):
+        args = items[1] if len(items) > 1 and items[1] is not None else ()
+        return ast.Law(str(items[0]), args, _span(meta))
+
+    def law_args(self, meta, items):
+        return tuple(i for i in items if i is not None)
+
+    def until_single(self, meta, items):
+        cond, rest = items[0], items[1:]
+        duration = next((r for r in rest if isinstance(r, _Duration)), None)
+        outcome = next((r for r in rest if isinstance(r, ast.Outcome)), None)
+        line = ast.UntilLine(cond, duration.value if duration else None,
+                             outcome or ast.Outcome("next", None, cond.span), _span(meta))
+        return ast.Until((line,), False, _span(meta))
+
+    def until_block(self, meta, items):
+        return ast.Until(tuple(items), True, _span(meta))
+
+    def until_line(self, meta, items):
+        cond, rest = items[0], items[1:]
+        duration = next((r.value for r in rest if isinstance(r, _Duration)), None)
+        return ast.UntilLine(cond, duration, rest[-1], _span(meta))
+
+    def duration(self, meta, items):
+        return _Duration(items[0])
+
+    def outcome_next(self, meta, items):
+        return ast.Outcome("next", None, _span(meta))
+
+    def outcome_done(self, meta, items):
+        return ast.Outcome("done", None, _span(meta))
+
+    def outcome_fail(self, meta, items):
+        message = items[0][1:-1] if items and items[0] is not None else None
+        return ast.Outcome("fail", message, _span(meta))
+
+    # conditions
+    def or_(self, meta, items):
+        return ast.BoolOp("or", items[0], items[1], _span(meta))
+
+    def and_(self, meta, items):
+        return ast.BoolOp("and", items[0], items[1], _span(meta))
+
+    def not_(self, meta, items):
+        return ast.Not(items[0], _span(meta))
+
+    def comparison(self, meta, items):
+        return ast.Compare(items[1], items[0], items[2], _span(meta))
+
+    # expressions
+    def _binop(op):
+        def method(self, meta, items):
+            return ast.BinOp(op, items[0], items[1], _span(meta))
+        return method
+
+    add, sub, mul, div = _binop("+"), _binop("-"), _binop("*"), _binop("/")
+    del _binop
+
+    def neg(self, meta, items):
+        return ast.Neg(items[0], _span(meta))
+
+    def quantity(self, meta, items):
+        number, unit = items[0], items[1] if len(items) > 1 else None
+        return ast.Quantity(float(number), str(unit) if unit is not None else None,
+                            str(number), _span(meta))
+
+    def name(self, meta, items):
+        return ast.Name(str(items[0]), _span(meta))
+
+    def call(self, meta, items):
+        return ast.Call(str(items[0]), tuple(i for i in items[1:] if i is not None), _span(meta))
+
+    def measure(self, meta, items):
+        return ast.Measure(str(items[0]), items[1], _span(meta))
+
+    def global_measure(self, meta, items):
+        return ast.Measure(None, str(items[0]), _span(meta))
+
+
+class _Duration:
+    """Marks the ``for`` part of an until line while the line is being built."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value):
+        self.value = value
+
+
+_TO_AST = _ToAst()
+
+
+# ---- parsing and syntax errors ---------------------------------------------------------------
+
+def parse(text: str, path: str = "<input>") -> ast.Program:
+    """Parse a whole program; raise :class:`CtlSyntaxError` on the first syntax error."""
+    try:
+        tree = load_grammar().parse(text)
+    except UnexpectedInput as exc:
+        raise CtlSyntaxError(_diagnose(exc, text, path), text) from None
+    try:
+        return _TO_AST.transform(tree)
+    except VisitError as exc:  # a transformer callback raised: show the original error
+        raise exc.orig_exc from None
+
+
+def is_complete(text: str) -> bool:
+    """True when ``text`` is a sequence of whole statements (used by the REPL for continuation).
+
+    Incomplete means the parser could still accept more input at the end (an open ``{`` or a
+    move without its block); a real syntax error counts as complete, so it gets reported.
+    """
+    parser = load_grammar()
+    try:
+        interactive = parser.parse_interactive(text)
+        interactive.exhaust_lexer()
+    except UnexpectedCharacters as exc:
+        return not text[exc.pos_in_stream:].lstrip().startswith('"')
+    except UnexpectedInput:
+        return True
+    accepts = interactive.accepts()
+    return "$END" in accepts or not accepts
+
+
+from .labels import diagnose as _diagnose  # noqa: E402  (labels needs the parser above)
