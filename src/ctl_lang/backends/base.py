@@ -1,0 +1,117 @@
+# base.py - the Backend protocol and the immutable values that cross it
+"""What a robot backend must do for the ctl_lang executor (DESIGN.md §6).
+
+The executor knows nothing of pymunk or of any robot: it talks to an object with this shape::
+
+    backend.space              "planar" (x, y, az) or "spatial"
+    backend.period             control period in s (1 / rate)
+    backend.reset(options)     put the world in its start state; options: BackendOptions
+    backend.read() -> State    time, tool pose and twist (world frame), wrench at the tool (world)
+    backend.command(twist)     the desired tool twist (world frame) for the coming period
+    backend.step()             advance one control period
+    backend.close()            release resources; safe to call twice
+
+Backends are found by name in the entry-point group ``ctl_lang.backends`` (see
+:func:`load_backend`), so another package can add one without touching ctl_lang.
+
+Sign convention: ``Wrench`` is the force the tool exerts on the environment, in world axes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple, Optional, Protocol, runtime_checkable
+
+__all__ = ["Pose", "Twist", "Wrench", "State", "BackendOptions", "Backend", "BackendError",
+           "load_backend", "available_backends"]
+
+
+class Pose(NamedTuple):
+    """Planar pose in world coordinates."""
+
+    x: float = 0.0  # mm
+    y: float = 0.0  # mm
+    az: float = 0.0  # rad, about the plane normal (counter-clockwise)
+
+
+class Twist(NamedTuple):
+    """Planar velocity."""
+
+    vx: float = 0.0  # mm/s
+    vy: float = 0.0  # mm/s
+    wz: float = 0.0  # rad/s
+
+
+class Wrench(NamedTuple):
+    """Planar wrench the tool exerts on the environment."""
+
+    fx: float = 0.0  # N
+    fy: float = 0.0  # N
+    mz: float = 0.0  # N*mm
+
+
+class State(NamedTuple):
+    """One reading of the backend."""
+
+    t: float  # s since reset
+    pose: Pose  # tool pose (measured: quantised when a resolution is set)
+    twist: Twist  # measured tool twist
+    wrench: Wrench  # force sensor reading (noise included)
+    commanded: Pose = Pose()  # the position setpoint the backend integrates from the twists
+
+
+@dataclass(frozen=True)
+class BackendOptions:
+    """Everything a backend needs to know from the program (canonical units).
+
+    ``robot`` and ``world`` are the plan's RobotPlan and WorldPlan; ``seed`` makes noise
+    reproducible; ``base_dir`` resolves a user world file relative to the program.
+    """
+
+    robot: Any
+    world: Any
+    seed: int = 0
+    base_dir: Optional[str] = None
+    extra: dict = field(default_factory=dict)
+
+
+class BackendError(RuntimeError):
+    """A backend could not be created or configured (bad world file, unknown world, ...)."""
+
+
+@runtime_checkable
+class Backend(Protocol):
+    """The narrow protocol between the executor and a robot (simulated or real)."""
+
+    space: str
+    period: float
+
+    def reset(self, options: BackendOptions) -> None: ...
+
+    def read(self) -> State: ...
+
+    def command(self, twist: Twist) -> None: ...
+
+    def step(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+GROUP = "ctl_lang.backends"
+
+
+def available_backends() -> list[str]:
+    """Names of the installed backends."""
+    from importlib.metadata import entry_points
+    return sorted(ep.name for ep in entry_points(group=GROUP))
+
+
+def load_backend(name: str = "pymunk", **kwargs) -> Backend:
+    """Create the backend registered under ``name`` in the ``ctl_lang.backends`` group."""
+    from importlib.metadata import entry_points
+    found = [ep for ep in entry_points(group=GROUP) if ep.name == name]
+    if not found:
+        names = ", ".join(available_backends()) or "none"
+        raise BackendError(f"unknown backend `{name}` (installed: {names})")
+    factory = found[0].load()
+    return factory(**kwargs)

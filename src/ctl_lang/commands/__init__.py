@@ -1,0 +1,1 @@
+# commands - one module per `ctl` subcommand; each has register(subparsers) and a handler

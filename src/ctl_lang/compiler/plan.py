@@ -1,0 +1,236 @@
+# plan.py - the TaskPlan: what the compiler hands the runtime, as plain data
+"""TaskPlan and its parts (DESIGN.md §3, §7).
+
+Plain dataclasses in canonical units (mm, N, N*mm, s, rad). Expressions that depend on time
+(``ramp``) or on measurements (``until`` conditions) stay as resolved syntax nodes: names are
+already replaced by canonical values, and :func:`ctl_lang.expr.compile_expr` turns them into
+closures for the tick loop. :meth:`TaskPlan.to_json` gives the documented JSON form.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+from ..syntax import ast
+from ..syntax.printer import cond_text, expr_text
+
+__all__ = ["LawPlan", "DirectionPlan", "FramePlan", "FeedforwardPlan", "UntilPlan", "MovePlan",
+           "RobotPlan", "WorldPlan", "Warning_", "TaskPlan", "PLANAR_DIRECTIONS", "is_rotation"]
+
+PLANAR_DIRECTIONS = ("x", "y", "az")
+SPATIAL_DIRECTIONS = ("x", "y", "z", "ax", "ay", "az")
+
+
+def is_rotation(direction: str) -> bool:
+    """``ax ay az`` are rotations; ``x y z`` translations."""
+    return direction.startswith("a")
+
+
+@dataclass
+class Warning_:
+    """A compiler warning with its place in the source."""
+
+    line: int
+    col: int
+    message: str
+    hint: Optional[str] = None
+
+    def to_json(self) -> dict:
+        out = {"line": self.line, "col": self.col, "message": self.message}
+        if self.hint:
+            out["hint"] = self.hint
+        return out
+
+
+@dataclass
+class LawPlan:
+    """A force or tracking law with its gains (normalised by the compliance, paper eq. 8, 11).
+
+    ``kp`` is dimensionless; ``ki`` in 1/s. For ``state_feedback``, ``gains`` holds the state
+    gains and ``poles`` the closed-loop poles chosen by pole placement. ``designed`` tells
+    whether the gains came from the design rules (True) or were written in the program.
+    """
+
+    type: str  # I | PI | state_feedback
+    kp: float = 0.0
+    ki: float = 0.0
+    speed: float = 1.0  # the `speed = N %` scale applied to designed gains
+    designed: bool = True
+    gains: tuple[float, ...] = ()
+    poles: tuple[complex, ...] = ()
+
+    def to_json(self) -> dict:
+        out: dict[str, Any] = {"type": self.type, "kp": self.kp, "ki": self.ki,
+                               "speed": self.speed, "designed": self.designed}
+        if self.type == "state_feedback":
+            out["gains"] = list(self.gains)
+            out["poles"] = [[p.real, p.imag] for p in self.poles]
+        return out
+
+
+@dataclass
+class DirectionPlan:
+    """One direction of the task frame in one move."""
+
+    name: str
+    mode: str  # velocity | force | track
+    setpoint: Optional[float]  # canonical; for a time-varying setpoint, its value at t = 0
+    setpoint_expr: Optional[ast.Node] = None  # set when the setpoint varies in time (ramp)
+    source: Optional[str] = None  # track: velocity | force
+    law: Optional[LawPlan] = None
+    compliance: float = 0.0  # mm/N or rad/(N*mm)
+    K_vx: Optional[float] = None  # static velocity error coefficient, paper eq. (4)
+    approach_speed: Optional[float] = None  # K_vx * F_d, paper eq. (15)
+    predictions: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def rotational(self) -> bool:
+        return is_rotation(self.name)
+
+    def to_json(self) -> dict:
+        out = {"mode": self.mode, "setpoint": self.setpoint,
+               "law": self.law.to_json() if self.law else None,
+               "K_vx": self.K_vx, "approach_speed": self.approach_speed,
+               "compliance": self.compliance}
+        if self.setpoint_expr is not None:
+            out["setpoint_expr"] = expr_text(self.setpoint_expr)
+        if self.source:
+            out["source"] = self.source
+        if self.predictions:
+            out["predictions"] = self.predictions
+        return out
+
+
+@dataclass
+class FramePlan:
+    """Where the task frame sits and how it turns (DESIGN.md §2, Frames)."""
+
+    name: str
+    origin: str = "tool"  # tool | world
+    origin_point: Optional[tuple[float, float]] = None  # mm, world coordinates
+    orientation: str = "tracked"  # tracked | tool | world
+    angle: Optional[float] = None  # rad, for `fixed to world ANGLE`
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "origin": self.origin,
+                "origin_point": list(self.origin_point) if self.origin_point else None,
+                "orientation": self.orientation, "angle": self.angle}
+
+
+@dataclass
+class FeedforwardPlan:
+    """Known workpiece motion added to one direction's output (paper §3.5)."""
+
+    direction: str
+    value: ast.Node  # resolved expression, canonical velocity
+    in_world: bool = False
+
+    def to_json(self) -> dict:
+        return {"direction": self.direction, "value": expr_text(self.value), "in_world": self.in_world}
+
+
+@dataclass
+class UntilPlan:
+    """One termination line: resolved condition, optional hold time, outcome."""
+
+    line: int
+    col: int
+    cond: ast.Node  # resolved condition (Compare / BoolOp / Not)
+    duration: Optional[float]  # s, the `for` part
+    outcome: str  # next | done | fail
+    message: Optional[str] = None
+
+    @property
+    def text(self) -> str:
+        suffix = f" for {self.duration:g} s" if self.duration else ""
+        return cond_text(self.cond) + suffix
+
+    def to_json(self) -> dict:
+        return {"line": self.line, "col": self.col, "condition": self.text,
+                "duration": self.duration, "outcome": self.outcome, "message": self.message}
+
+
+@dataclass
+class MovePlan:
+    """One compliant move, ready to run."""
+
+    task: str
+    line: int
+    col: int
+    frame: FramePlan
+    directions: dict[str, DirectionPlan]
+    until: list[UntilPlan] = field(default_factory=list)
+    constraints: tuple[str, ...] = ()  # subjects whose orientation is fixed to world: tool | frame
+    feedforward: list[FeedforwardPlan] = field(default_factory=list)
+    warnings: list[Warning_] = field(default_factory=list)
+    predictions: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        out = {"line": self.line, "col": self.col, "frame": self.frame.to_json(),
+               "directions": {k: d.to_json() for k, d in self.directions.items()},
+               "until": [u.to_json() for u in self.until],
+               "constraints": list(self.constraints),
+               "feedforward": [f.to_json() for f in self.feedforward],
+               "warnings": [w.to_json() for w in self.warnings]}
+        if self.predictions:
+            out["predictions"] = self.predictions
+        return out
+
+
+@dataclass
+class RobotPlan:
+    """The robot model: identified position loop, passive compliance, rate, sensor, limits.
+
+    Defaults are the paper's set-up (§5): omega 11 rad/s, zeta 0.75, 50 Hz, 0.32 mm/N.
+    """
+
+    omega: float = 11.0  # rad/s
+    zeta: float = 0.75
+    compliance: dict[str, float] = field(default_factory=lambda: {"x": 0.32, "y": 0.32, "az": 1e-4})
+    rate: float = 50.0  # Hz
+    resolution: float = 0.0  # mm, position measurement quantum (0 = none)
+    noise: float = 0.0  # N, force sensor noise standard deviation
+    limits: dict[str, Optional[float]] = field(
+        default_factory=lambda: {"force": None, "torque": None, "velocity": None})
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate
+
+    def to_json(self) -> dict:
+        return {"omega": self.omega, "zeta": self.zeta, "compliance": dict(self.compliance),
+                "rate": self.rate, "resolution": self.resolution, "noise": self.noise,
+                "limits": dict(self.limits)}
+
+
+@dataclass
+class WorldPlan:
+    """Which world to run in and its parameters (canonical units)."""
+
+    name: Optional[str] = None  # built-in world name
+    path: Optional[str] = None  # user world file (TOML), resolved against the program's folder
+    params: dict[str, float] = field(default_factory=dict)
+    space: str = "planar"
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "path": self.path, "params": dict(self.params), "space": self.space}
+
+
+@dataclass
+class TaskPlan:
+    """A compiled program: robot, world, each task's moves, and the moves in run order."""
+
+    robot: RobotPlan
+    world: WorldPlan
+    tasks: dict[str, list[MovePlan]]
+    sequence: list[MovePlan]  # what `ctl run` executes, in order (runs expanded)
+    warnings: list[Warning_] = field(default_factory=list)
+    source: str = "<input>"
+
+    def to_json(self) -> dict:
+        return {"source": self.source,
+                "tasks": {name: {"moves": [m.to_json() for m in moves]} for name, moves in self.tasks.items()},
+                "sequence": [{"task": m.task, "line": m.line} for m in self.sequence],
+                "robot": self.robot.to_json(), "world": self.world.to_json(),
+                "warnings": [w.to_json() for w in self.warnings]}
