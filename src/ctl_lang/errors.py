@@ -35,6 +35,7 @@ class Diagnostic:
     hint: Optional[str] = None
     severity: str = "error"  # error | warning
     end_col: Optional[int] = None
+    code: Optional[str] = None  # the kind of problem, e.g. "unknown-name", "unit", "missing-direction"
 
     def as_record(self) -> dict:
         """The structured form used by tests and by ``--json``."""

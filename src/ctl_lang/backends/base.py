@@ -58,6 +58,7 @@ class State(NamedTuple):
     twist: Twist  # measured tool twist
     wrench: Wrench  # force sensor reading (noise included)
     commanded: Pose = Pose()  # the position setpoint the backend integrates from the twists
+    flange: Pose = Pose()  # the robot flange (before the passive compliance), where known
 
 
 @dataclass(frozen=True)

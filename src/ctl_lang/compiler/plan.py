@@ -83,6 +83,8 @@ class DirectionPlan:
     K_vx: Optional[float] = None  # static velocity error coefficient, paper eq. (4)
     approach_speed: Optional[float] = None  # K_vx * F_d, paper eq. (15)
     predictions: dict[str, Any] = field(default_factory=dict)
+    line: int = 0  # where the direction is written (0: not known)
+    col: int = 0
 
     @property
     def rotational(self) -> bool:
@@ -193,6 +195,7 @@ class RobotPlan:
     noise: float = 0.0  # N, force sensor noise standard deviation
     limits: dict[str, Optional[float]] = field(
         default_factory=lambda: {"force": None, "torque": None, "velocity": None})
+    delay: int = 1  # ticks between measurement and applied command, assumed by the stability check
 
     @property
     def period(self) -> float:
@@ -201,7 +204,7 @@ class RobotPlan:
     def to_json(self) -> dict:
         return {"omega": self.omega, "zeta": self.zeta, "compliance": dict(self.compliance),
                 "rate": self.rate, "resolution": self.resolution, "noise": self.noise,
-                "limits": dict(self.limits)}
+                "limits": dict(self.limits), "delay": self.delay}
 
 
 @dataclass

@@ -83,12 +83,42 @@ def _example_parser():
     return load_grammar()
 
 
-def _label(exc: UnexpectedInput) -> str | None:
+@functools.lru_cache(maxsize=1)
+def _example_states() -> list[tuple[str, object, frozenset, str]]:
+    """(label, LALR state, accepted terminals, token) of each example's error, computed once."""
     parser = _example_parser()
-    try:
-        return exc.match_examples(parser.parse, EXAMPLES, use_accepts=True)
-    except Exception:  # a grammar change that breaks an example must not hide the real error
+    out = []
+    for label, programs in EXAMPLES.items():
+        for program in programs:
+            try:
+                parser.parse(program)
+            except UnexpectedInput as ut:
+                state = getattr(ut, "state", None)
+                if state is not None:
+                    out.append((label, state.position, frozenset(getattr(ut, "accepts", None) or ()),
+                                str(getattr(ut, "token", ""))))
+    return out
+
+
+def _label(exc: UnexpectedInput) -> str | None:
+    """The label of the example that fails in the same parser state as ``exc``.
+
+    Lark's ``match_examples`` also compares the depth of the parser stack, which depends on how
+    many statements come before the error; the LALR state and the accepted terminals alone say
+    which mistake it is, wherever it is in a program.
+    """
+    state = getattr(exc, "state", None)
+    if state is None:
         return None
+    accepts = frozenset(getattr(exc, "accepts", None) or ())
+    token = str(getattr(exc, "token", ""))
+    candidate = None
+    for label, position, example_accepts, example_token in _example_states():
+        if position == state.position and example_accepts == accepts:
+            if example_token == token:
+                return label
+            candidate = candidate or label
+    return candidate
 
 
 def _expected_list(parser, expected) -> str:
@@ -134,24 +164,63 @@ def diagnose(exc: UnexpectedInput, text: str, path: str) -> Diagnostic:
     keywords = _keyword_values(parser, expected)
     close = difflib.get_close_matches(str(token), keywords, n=1, cutoff=0.6) if token.type == "NAME" else []
 
+    unit = _unit_before(text, token)
     if close:
         message = f"unknown word `{token}`"
         hint = f"did you mean `{close[0]}`?"
+    elif unit is not None:
+        # a word right after a number on its line was meant as a unit: `0 mms` (then the parser
+        # took it for a direction and failed on the token after it)
+        word, uline, ucol = unit
+        return Diagnostic(f"unknown unit `{word}`", uline, ucol, path,
+                          hint=_unit_hint(word), end_col=ucol + len(word))
     elif label == "unclosed_brace" or ("RBRACE" in expected and token.type in {"MOVE", "TASK", "FRAME", "ROBOT", "PARAM", "RUN", "WORLD"}):
         message = f"unexpected {found}: the block before it is not closed"
         hint = "add the missing `}`; every `{` needs its `}`"
-    elif label == "direction_colon":
-        hint = f"write the direction with a colon, e.g. `{_prev_name(text, exc)}: velocity 0 mm/s`"
+    elif label == "direction_colon" or ("COLON" in expected and token.type in {"VELOCITY", "FORCE", "TRACK"}):
+        kind = str(token) if str(token) in ("velocity", "force", "track") else "velocity"
+        name = _prev_name(text, exc)
+        message = f"missing `:` after the direction `{name}`"
+        hint = f"write the direction with a colon: `{name}: {kind} …`"
+    elif label == "missing_unit":
+        hint = "`/` needs a unit or a value after it, e.g. `10 mm/s` or `8.3 /s`"
     elif label == "missing_until_arrow":
+        message = f"missing `=>` before `{token}`"
         hint = "each line of an `until { … }` block reads `condition => outcome`"
     elif label == "directive_kind" or token.type == "NAME" and {"VELOCITY", "FORCE", "TRACK"} <= set(expected):
         hint = "a direction is `velocity <value>`, `force <value> [using LAW]` or `track on velocity|force`"
     elif token.type == "NAME" and _after_number(text, token):
         message = f"unknown unit `{token}`"
-        hint = "units are mm, cm, m, um, N, kN, mN, s, ms, min, Hz, kHz, rad, mrad, deg, % and products or quotients of them, e.g. `mm/s`, `N*mm`, `rad/(N*mm)`"
+        hint = _unit_hint(str(token))
     elif token.type == "NAME" and str(token) not in DIRECTIONS and "COLON" in expected:
         hint = f"directions are {', '.join(DIRECTIONS)}"
     return Diagnostic(message, line, col, path, hint=hint, end_col=end_col)
+
+
+_COMMON_UNITS = ("mm", "mm/s", "N", "N*mm", "N/mm", "mm/N", "s", "ms", "Hz", "rad", "rad/s", "deg",
+                 "deg/s", "/s", "rad/(N*mm)", "%")
+_UNITS_TEXT = ("units are mm, cm, m, um, N, kN, mN, s, ms, min, Hz, kHz, rad, mrad, deg, % and "
+               "products or quotients of them, e.g. `mm/s`, `N*mm`, `rad/(N*mm)`")
+_UNIT_ATOM = re.compile(r"(?:mm|cm|um|m|kN|mN|N|ms|us|s|min|kHz|Hz|mrad|rad|deg)")
+_BEFORE = re.compile(r"(?:^|[^\w.])(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?[ \t]+([A-Za-z_]\w*)[ \t]*(?:#[^\n]*)?\s*$")
+
+
+def _unit_hint(word: str) -> str:
+    close = difflib.get_close_matches(word, _COMMON_UNITS, n=1, cutoff=0.6)
+    return f"did you mean `{close[0]}`?" if close else _UNITS_TEXT
+
+
+def _unit_before(text: str, token):
+    """``(word, line, col)`` when the word before ``token`` directly follows a number on its line."""
+    if token.type == "$END" or getattr(token, "start_pos", None) is None:
+        return None
+    start = max(0, token.start_pos - 200)
+    m = _BEFORE.search(text, start, token.start_pos)
+    if not m or m.group(1) in DIRECTIONS or _UNIT_ATOM.fullmatch(m.group(1)):
+        return None
+    pos = m.start(1)
+    line = text.count("\n", 0, pos) + 1
+    return m.group(1), line, pos - text.rfind("\n", 0, pos)
 
 
 def _after_number(text: str, token) -> bool:

@@ -298,6 +298,15 @@ def parse(text: str, path: str = "<input>") -> ast.Program:
         return _TO_AST.transform(tree)
     except VisitError as exc:  # a transformer callback raised: show the original error
         raise exc.orig_exc from None
+    except RecursionError:
+        raise CtlSyntaxError(too_deep(path), text) from None
+
+
+def too_deep(path: str):
+    """The diagnostic for a program nested beyond Python's recursion limit."""
+    from ..errors import Diagnostic
+    return Diagnostic("the program is nested too deeply to be read", 1, 1, path,
+                      hint="split long expressions and deep parentheses with params")
 
 
 def is_complete(text: str) -> bool:

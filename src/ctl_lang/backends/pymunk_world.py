@@ -1,0 +1,420 @@
+# pymunk_world.py - the default backend: a planar robot with a compliant tool in a pymunk world
+"""The pymunk planar world (DESIGN.md §6; the robot model of the paper's §2, Fig. 3).
+
+What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in ``step()``):
+
+1. **Position setpoint.** The commanded tool twist (world frame) is held over the period and
+   integrated into the position setpoint ``x_d`` (x, y, az): ``x_d`` ramps linearly.
+2. **Position loop.** The robot flange follows ``x_d`` per direction through the identified closed
+   position loop ``h(s) = wp² / (s² + 2 zeta wp s + wp²)`` (paper eq. 6), simulated at the physics
+   substep rate (2 kHz by default). Without a position resolution the loop is integrated exactly
+   (closed form for a ramp input), as a few precomputed coefficient rows applied once per period.
+   With a resolution ``Δx`` the loop feeds back the *quantised* flange position, substep by
+   substep; that is what makes the static force limit cycles of the paper's §3.6, bounded by
+   ``k0·Δx`` (eq. 21). Contact forces do not disturb the loop (the paper assumes they are
+   compensated); an actuation disturbance force ``F`` (world parameters ``disturbance``,
+   ``disturbance_at``) enters as a position offset ``F / k_pp`` (``servo_stiffness``, default
+   100 N/mm) along the tool's start +y, as in eq. (19).
+3. **Passive compliance and force sensor.** The flange is a kinematic pymunk body moved along the
+   loop's trajectory (its velocity is set each substep so that it arrives). A spring-damper joins
+   it to a dynamic tool body: stiffness ``k = 1/compliance`` per direction (x, y in the flange
+   axes, and az), damping 0.7 of critical, tool mass and inertia chosen so that the tool's
+   resonance (250 rad/s by default) lies far above ``wp``. The spring acts at the tool tip (the
+   compliance centre: the stylus centre, the peg's tip centre), so the tool turns about its tip.
+   The force sensor reads the spring-damper wrench: the force the tool exerts on the environment,
+   in world axes (+y when the tool presses a workpiece lying at +y); torque about the tool tip.
+4. **Measurement.** ``read()`` reports the tool tip pose (quantised by the resolution), the tool
+   twist (not quantised: a tachometer), the wrench plus Gaussian sensor noise (``noise`` std on
+   fx and fy; the torque has no noise), the setpoint ``x_d`` as ``commanded`` and the flange pose.
+
+Units inside: mm, N, s, rad, so mass is in N·s²/mm (= 1000 kg) and inertia in N·mm·s².
+Options (constructor keywords, or ``BackendOptions.extra`` with the same names):
+``substep_rate`` (Hz, 2000), ``tool_frequency`` (rad/s, 250), ``tool_damping`` (0.7).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+import pymunk
+
+from ..compiler.plan import RobotPlan, WorldPlan
+from .base import BackendError, BackendOptions, Pose, State, Twist, Wrench
+from .worlds import World, build_world
+
+__all__ = ["PymunkBackend", "loop_coefficients"]
+
+# The compliance springs are long springs anchored far away on the flange so that each acts along
+# one flange axis only: its sideways stiffness is tension/length, negligible at this length.
+_SPRING_ARM = 1.0e6  # mm
+# Contacts: allowed overlap and how fast overlap is removed (a time constant of 5 ms; pymunk's
+# default is tuned for 60 Hz games and for pixels, far too loose for a 0.1 mm clearance).
+_SLOP = 1.0e-4  # mm
+_BIAS = math.exp(-200.0)
+
+
+def _expm2(m: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+    """exp of the 2x2 matrix ((a, b), (c, d)) by scaling and squaring with a Taylor series."""
+    a, b, c, d = m
+    norm = max(abs(a) + abs(b), abs(c) + abs(d))
+    k = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0.25 else 0
+    s = 2.0 ** -k
+    a, b, c, d = a * s, b * s, c * s, d * s
+    ra, rb, rc, rd = 1.0, 0.0, 0.0, 1.0  # result
+    ta, tb, tc, td = 1.0, 0.0, 0.0, 1.0  # term
+    for n in range(1, 20):
+        ta, tb, tc, td = (ta * a + tb * c) / n, (ta * b + tb * d) / n, (tc * a + td * c) / n, (tc * b + td * d) / n
+        ra, rb, rc, rd = ra + ta, rb + tb, rc + tc, rd + td
+    for _ in range(k):
+        ra, rb, rc, rd = ra * ra + rb * rc, ra * rb + rb * rd, rc * ra + rd * rc, rc * rb + rd * rd
+    return ra, rb, rc, rd
+
+
+def loop_coefficients(omega: float, zeta: float, tau: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Exact response of h(s) after ``tau`` to a ramp input ``u0 + r·t``, from state ``(p0, v0)``.
+
+    Returns the rows ``P`` and ``V`` with ``p(tau) = P·(p0, v0, u0, r)`` and
+    ``v(tau) = V·(p0, v0, u0, r)``. The loop ``p'' + 2 zeta w p' + w² p = w² u`` (paper eq. 6)
+    follows a ramp with the lag ``2 zeta r / w``; the rest decays by the matrix exponential.
+    """
+    w, z = omega, zeta
+    f11, f12, f21, f22 = _expm2((0.0, tau, -w * w * tau, -2.0 * z * w * tau))
+    lag = 2.0 * z / w
+    P = (f11, f12, 1.0 - f11, tau - lag + lag * f11 - f12)
+    V = (f21, f22, -f21, 1.0 + lag * f21 - f22)
+    return P, V
+
+
+def _fast_api():
+    """pymunk's C functions, for the inner substep loop (a third of the cost of the wrappers).
+
+    ``Space.step`` only adds, around ``cpSpaceStep``, the handling of callbacks and of shapes
+    added or removed during a step; this backend uses neither, so calling the C function directly
+    is the same step. Falls back to the public API if the private module ever changes.
+    """
+    try:
+        from pymunk._chipmunk_cffi import lib
+        return lib.cpSpaceStep, lib.cpBodySetVelocity, lib.cpBodySetAngularVelocity
+    except (ImportError, AttributeError):  # pragma: no cover - depends on the pymunk version
+        return None
+
+
+class PymunkBackend:
+    """The planar world backend (``--backend pymunk``, the default); see the module docstring."""
+
+    space = "planar"
+
+    def __init__(self, substep_rate: float = 2000.0, tool_frequency: float = 250.0,
+                 tool_damping: float = 0.7, fast: bool = True):
+        self.period = 1.0 / 50.0
+        self._defaults = {"substep_rate": substep_rate, "tool_frequency": tool_frequency,
+                          "tool_damping": tool_damping, "fast": fast}
+        self._space: Optional[pymunk.Space] = None
+        self._closed = False
+        self.world: Optional[World] = None
+
+    # ---- protocol ----------------------------------------------------------------------------
+
+    def reset(self, options: BackendOptions) -> None:
+        """Build the world in its start state from the program's robot and world plans."""
+        robot: RobotPlan = options.robot if options.robot is not None else RobotPlan()
+        plan: WorldPlan = options.world if options.world is not None else WorldPlan(name="wall")
+        opts = {**self._defaults, **{k: v for k, v in (options.extra or {}).items() if k in self._defaults}}
+        self._configure_robot(robot, opts)
+        self.world = build_world(plan, options.base_dir)
+        self._build_space(self.world, opts)
+        self._rng = np.random.default_rng(options.seed)
+        self._noise: list[float] = []
+        self._noise_at = 0
+        self._closed = False
+        self._state = self._measure()
+
+    def read(self) -> State:
+        """The state at the end of the last period (the same object until the next ``step``)."""
+        if self._space is None:
+            raise BackendError("the pymunk world is not running: call reset() first")
+        return self._state
+
+    def command(self, twist: Twist) -> None:
+        """The tool twist (world frame: mm/s, mm/s, rad/s) to hold over the coming period."""
+        vx, vy, wz = twist
+        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(wz)):
+            raise BackendError(f"non-finite commanded twist ({vx}, {vy}, {wz}); the robot was not moved")
+        self._twist = (float(vx), float(vy), float(wz))
+
+    def step(self) -> None:
+        """Advance one control period: setpoint ramp, position loop, physics substeps, sensor."""
+        if self._space is None:
+            raise BackendError("the pymunk world is not running: call reset() first")
+        T = self.period
+        r = self._twist
+        xd = self._xd
+        u0 = list(xd)
+        if self._dist_offset and self._tick * T >= self._dist_at - 1e-9:
+            # actuation disturbance: the loop settles at x_d + F/k_pp (paper eq. 19)
+            u0[0] += self._dist_offset[0]
+            u0[1] += self._dist_offset[1]
+        fb, sp = self._flange, self._space
+        p, v = self._p, self._v
+        fb.position = (p[0], p[1])  # re-anchor: no drift between the loop and the kinematic body
+        fb.angle = p[2]
+        if self._resolution > 0:
+            self._substeps_quantised(u0, r)
+        else:
+            rows = (self._coef @ np.array((p, v, u0, r))).tolist()
+            if self._step_fn is not None and not self._first:
+                step, setv, setw = self._step_fn
+                space, body, dt = sp._space, fb._body, self._dt
+                for row in rows[:-2]:
+                    setv(body, (row[0], row[1]))
+                    setw(body, row[2])
+                    step(space, dt)
+            else:
+                for row in rows[:-2]:
+                    fb.velocity = (row[0], row[1])
+                    fb.angular_velocity = row[2]
+                    sp.step(self._dt)
+                self._first = False
+            self._p, self._v = rows[-2], rows[-1]
+        self._xd = (xd[0] + r[0] * T, xd[1] + r[1] * T, xd[2] + r[2] * T)
+        self._tick += 1
+        self._state = self._measure()
+
+    def close(self) -> None:
+        """Release the pymunk space; safe to call more than once."""
+        self._space = None
+        self._flange = self._tool = self._workpiece = None
+        self._closed = True
+
+    # ---- extras for tests, plots and benchmarks ------------------------------------------------
+
+    def workpiece_offset(self) -> tuple[float, float]:
+        """How far the (moving) workpiece has moved from its start position, in mm."""
+        if self._workpiece is None or self._workpiece.body_type == pymunk.Body.STATIC:
+            return (0.0, 0.0)
+        x, y = self._workpiece.position
+        return (x, y)
+
+    def insertion_depth(self) -> float:
+        """Insertion depth of the peg tip below the hole mouth (insertion world only), in mm."""
+        if not hasattr(self.world, "depth"):
+            raise BackendError(f"the `{self.world.name}` world has no insertion depth")
+        x, y = self._tool.position
+        return self.world.depth(Pose(x, y, self._tool.angle))
+
+    def tool_pose(self) -> Pose:
+        """The exact (not quantised) tool tip pose."""
+        x, y = self._tool.position
+        return Pose(x, y, self._tool.angle)
+
+    @property
+    def stiffness(self) -> tuple[float, float, float]:
+        """Spring stiffness of the passive compliance (N/mm, N/mm, N*mm/rad): 1/compliance."""
+        return self._k
+
+    @property
+    def substeps(self) -> int:
+        """Physics substeps per control period."""
+        return self._n
+
+    # ---- building ------------------------------------------------------------------------------
+
+    def _configure_robot(self, robot: RobotPlan, opts: dict) -> None:
+        if not (robot.rate > 0 and math.isfinite(robot.rate)):
+            raise BackendError(f"the control rate must be > 0 Hz, got {robot.rate}")
+        if not (robot.omega > 0 and robot.zeta > 0):
+            raise BackendError(f"the position loop needs omega > 0 and zeta > 0, got {robot.omega}, {robot.zeta}")
+        comp = dict(robot.compliance)
+        k = []
+        for name in ("x", "y", "az"):
+            c = comp.get(name, 1e-4 if name == "az" else 0.32)
+            if not (c > 0 and math.isfinite(c)):
+                raise BackendError(f"the pymunk world needs a compliance > 0 in `{name}`, got {c}: "
+                                   "a rigid contact cannot be simulated")
+            k.append(1.0 / c)
+        self._k = tuple(k)
+        self.period = 1.0 / robot.rate
+        rate = float(opts["substep_rate"])
+        if not rate > 0:
+            raise BackendError(f"substep_rate must be > 0 Hz, got {rate}")
+        self._n = max(1, round(rate / robot.rate))
+        self._dt = self.period / self._n
+        self._omega, self._zeta = robot.omega, robot.zeta
+        self._resolution = float(robot.resolution or 0.0)
+        self._noise_std = float(robot.noise or 0.0)
+        if self._resolution < 0 or self._noise_std < 0:
+            raise BackendError("resolution and noise must be >= 0")
+        # rows: flange velocity over each substep (so the kinematic body arrives), then the end
+        # position and velocity; all linear in (p0, v0, u0, r)
+        P = [loop_coefficients(robot.omega, robot.zeta, i * self._dt) for i in range(self._n + 1)]
+        rows = [[(b - a) / self._dt for a, b in zip(P[i][0], P[i + 1][0])] for i in range(self._n)]
+        rows += [list(P[-1][0]), list(P[-1][1])]
+        self._coef = np.array(rows)
+        self._one = loop_coefficients(robot.omega, robot.zeta, self._dt)
+        self._first = True
+        self._step_fn = _fast_api() if opts["fast"] else None
+        # tool body: the resonance with the stiffest spring at tool_frequency (stable at the
+        # substep rate: keep w*dt below 0.4)
+        wt = min(float(opts["tool_frequency"]), 0.4 / self._dt)
+        self._mass = max(k[0], k[1]) / wt ** 2
+        self._inertia = k[2] / wt ** 2
+        zt = float(opts["tool_damping"])
+        self._c = (2 * zt * math.sqrt(k[0] * self._mass), 2 * zt * math.sqrt(k[1] * self._mass),
+                   2 * zt * math.sqrt(k[2] * self._inertia))
+
+    def _pymunk_damping(self, c: float, m: float) -> float:
+        """pymunk damps a spring implicitly (v *= exp(-c dt/m) per step); this value makes the
+        velocity lost per step c·dt/m, the explicit rate the sensor model uses."""
+        x = c * self._dt / m
+        return -math.log(1.0 - x) * m / self._dt if x < 0.9 else c
+
+    def _build_space(self, world: World, opts: dict) -> None:
+        space = pymunk.Space()
+        space.iterations = 10
+        space.collision_slop = _SLOP
+        space.collision_bias = _BIAS
+        start = world.start
+        # workpiece: static, or kinematic when it moves (along the tool's start +y)
+        if world.velocity:
+            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            ax, ay = world.approach_axis
+            body.velocity = (world.velocity * ax, world.velocity * ay)
+            space.add(body)
+        else:
+            body = space.static_body
+        shapes = []
+        for chain in world.chains:
+            closed = len(chain) > 2 and chain[0] == chain[-1]
+            pts = list(chain[:-1]) if closed else list(chain)
+            n = len(pts)
+            segs = range(n) if closed else range(n - 1)
+            for i in segs:
+                a, b = pts[i], pts[(i + 1) % n]
+                seg = pymunk.Segment(body, a, b, 0.0)
+                # neighbours keep a tool from catching on the joints between pieces
+                prev = pts[(i - 1) % n] if (closed or i > 0) else a
+                nxt = pts[(i + 2) % n] if (closed or i + 2 < n) else b
+                seg.set_neighbors(prev, nxt)
+                seg.friction = world.friction
+                seg.elasticity = 0.0
+                shapes.append(seg)
+        space.add(*shapes)
+        # tool: dynamic, its centre of gravity at the tip (the compliance centre)
+        tool = pymunk.Body(self._mass, self._inertia)
+        tool.position = (start.x, start.y)
+        tool.angle = start.az
+        if world.tool.kind == "circle":
+            shape = pymunk.Circle(tool, world.tool.radius)
+        else:
+            shape = pymunk.Poly(tool, _shrink(world.tool.points, world.tool.radius), radius=world.tool.radius)
+        shape.friction = 1.0  # pymunk multiplies the two: the contact has the world's friction
+        shape.elasticity = 0.0
+        flange = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        flange.position = (start.x, start.y)
+        flange.angle = start.az
+        kx, ky, kaz = self._k
+        cx, cy, caz = self._c
+        L = _SPRING_ARM
+        springs = [
+            pymunk.DampedSpring(flange, tool, (-L, 0.0), (0.0, 0.0), L, kx, self._pymunk_damping(cx, self._mass)),
+            pymunk.DampedSpring(flange, tool, (0.0, -L), (0.0, 0.0), L, ky, self._pymunk_damping(cy, self._mass)),
+            pymunk.DampedRotarySpring(flange, tool, 0.0, kaz, self._pymunk_damping(caz, self._inertia)),
+        ]
+        space.add(tool, shape, flange, *springs)
+        self._space, self._tool, self._flange, self._workpiece = space, tool, flange, body
+        self._p = [start.x, start.y, start.az]
+        self._v = [0.0, 0.0, 0.0]
+        self._xd = (start.x, start.y, start.az)
+        self._twist = (0.0, 0.0, 0.0)
+        self._tick = 0
+        params = world.params
+        ax, ay = world.approach_axis
+        d = params.get("disturbance", 0.0) / params.get("servo_stiffness", 100.0)
+        self._dist_offset = (d * ax, d * ay) if d else None
+        self._dist_at = params.get("disturbance_at", 0.0)
+
+    # ---- the quantised loop ----------------------------------------------------------------------
+
+    def _substeps_quantised(self, u0: list[float], r: tuple[float, float, float]) -> None:
+        """Substep by substep: the loop feeds back the quantised flange position (paper §3.6)."""
+        (P0, P1, P2, P3), (V0, V1, V2, V3) = self._one
+        q = self._resolution
+        dt = self._dt
+        fb, sp = self._flange, self._space
+        p, v = list(self._p), list(self._v)
+        floor = math.floor
+        for i in range(self._n):
+            new_p = [0.0, 0.0, 0.0]
+            for j in range(3):
+                # the loop's error uses Q(p) = p - e: the same as an input shifted by e
+                e = p[j] - q * floor(p[j] / q + 0.5) if j < 2 else 0.0
+                u = u0[j] + r[j] * i * dt + e
+                new_p[j] = P0 * p[j] + P1 * v[j] + P2 * u + P3 * r[j]
+                v[j] = V0 * p[j] + V1 * v[j] + V2 * u + V3 * r[j]
+            fb.velocity = ((new_p[0] - p[0]) / dt, (new_p[1] - p[1]) / dt)
+            fb.angular_velocity = (new_p[2] - p[2]) / dt
+            sp.step(dt)
+            p = new_p
+        self._p, self._v = p, v
+
+    # ---- measurement ---------------------------------------------------------------------------
+
+    def _gauss(self) -> float:
+        if self._noise_at >= len(self._noise):
+            # drawn in blocks: the same seed gives the same readings, at a fraction of the cost
+            self._noise = self._rng.standard_normal(4096).tolist()
+            self._noise_at = 0
+        self._noise_at += 1
+        return self._noise[self._noise_at - 1]
+
+    def _measure(self) -> State:
+        tool = self._tool
+        tx, ty = tool.position
+        ta = tool.angle
+        tvx, tvy = tool.velocity
+        tw = tool.angular_velocity
+        (fx, fy, fa), (fvx, fvy, fw) = self._p, self._v
+        kx, ky, kaz = self._k
+        cx, cy, caz = self._c
+        # spring-damper wrench in the flange axes, turned into world axes: the force the tool
+        # passes to whatever holds it back (the environment), +y pushing towards +y
+        c, s = math.cos(fa), math.sin(fa)
+        dx, dy, dvx, dvy = fx - tx, fy - ty, fvx - tvx, fvy - tvy
+        lx = kx * (c * dx + s * dy) + cx * (c * dvx + s * dvy)
+        ly = ky * (-s * dx + c * dy) + cy * (-s * dvx + c * dvy)
+        wx, wy = c * lx - s * ly, s * lx + c * ly
+        mz = kaz * (fa - ta) + caz * (fw - tw)
+        if self._noise_std:
+            wx += self._noise_std * self._gauss()
+            wy += self._noise_std * self._gauss()
+        q = self._resolution
+        if q > 0:
+            tx, ty = q * math.floor(tx / q + 0.5), q * math.floor(ty / q + 0.5)
+        return State(self._tick * self.period, Pose(tx, ty, ta), Twist(tvx, tvy, tw), Wrench(wx, wy, mz),
+                     Pose(*self._xd), Pose(fx, fy, fa))
+
+
+def _shrink(points, radius: float) -> list[tuple[float, float]]:
+    """Move a convex polygon's edges inwards by ``radius`` (pymunk then rounds them back out)."""
+    if radius <= 0:
+        return list(points)
+    n = len(points)
+    area = sum(points[i][0] * points[(i + 1) % n][1] - points[(i + 1) % n][0] * points[i][1] for i in range(n))
+    sign = 1.0 if area > 0 else -1.0  # counter-clockwise: the inside is on the left
+    out = []
+    for i in range(n):
+        (ax, ay), (bx, by), (cx, cy) = points[i - 1], points[i], points[(i + 1) % n]
+        # inward normals of the two edges meeting at b
+        n1 = _unit(-(by - ay) * sign, (bx - ax) * sign)
+        n2 = _unit(-(cy - by) * sign, (cx - bx) * sign)
+        m = _unit(n1[0] + n2[0], n1[1] + n2[1])
+        scale = radius / max(1e-9, m[0] * n1[0] + m[1] * n1[1])
+        out.append((bx + m[0] * scale, by + m[1] * scale))
+    return out
+
+
+def _unit(x: float, y: float) -> tuple[float, float]:
+    n = math.hypot(x, y)
+    return (x / n, y / n)

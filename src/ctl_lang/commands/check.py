@@ -1,0 +1,50 @@
+# check.py - `ctl check FILE [--json]`: parse and check a program, report every problem
+from __future__ import annotations
+
+import json
+import sys
+
+from ..errors import CtlError, render
+from .parse import read_source
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("check", help="check a program: syntax, names, directions, units",
+                              description="Parse and check a program and report every problem "
+                              "(errors and warnings) with its place. Exit 0 when the program is "
+                              "accepted (warnings allowed), 2 when it is rejected.")
+    p.add_argument("file", metavar="FILE", help="the program (.ctl), or - for standard input")
+    p.add_argument("--json", action="store_true",
+                   help='print {"ok", "errors", "warnings"} with one record (file, line, col, '
+                        "message, hint, code) per problem")
+    p.set_defaults(handler=run)
+
+
+def run(args) -> int:
+    from ..check import check
+    from ..syntax import parse
+
+    path = "<stdin>" if args.file == "-" else args.file
+    text = read_source(args.file)
+    try:
+        checked = check(parse(text, path), text, path)
+    except CtlError as exc:
+        if not args.json:
+            raise
+        _print_json(False, exc.records(), [])
+        return exc.exit_code
+    if args.json:
+        _print_json(True, [], [w.as_record() for w in checked.warnings])
+        return 0
+    if checked.warnings:
+        print(render(checked.warnings, text), file=sys.stderr)
+    n = len(checked.warnings)
+    print(f"{path}: ok" + (f" ({n} warning{'s' if n != 1 else ''})" if n else ""))
+    return 0
+
+
+def _print_json(ok: bool, errors: list[dict], warnings: list[dict]) -> None:
+    json.dump({"ok": ok, "errors": errors, "warnings": warnings}, sys.stdout, indent=2, ensure_ascii=False)
+    sys.stdout.write("\n")

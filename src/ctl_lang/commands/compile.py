@@ -1,0 +1,169 @@
+# compile.py - `ctl compile FILE`: the TaskPlan as a table per move, or as JSON
+"""``ctl compile FILE [--json] [-p name=value] [--task T]``.
+
+Shows, for every move in execution order, each direction's mode, setpoint, law and gains,
+``K_vx`` and the predictions of part II, then the warnings with ``file:line:col``. With ``--json``
+it prints the plan (DESIGN.md §7) instead.
+"""
+
+from __future__ import annotations
+
+import sys
+
+__all__ = ["register", "handle", "format_plan"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "compile", help="show the controller plan of a program: laws, gains, predictions",
+        description="Compile a program to its TaskPlan: per move and direction the control mode, "
+                    "setpoint, law and gains, K_vx, and what the theory predicts (approach speed, "
+                    "tracking errors, stability).")
+    p.add_argument("file", help="the .ctl program")
+    p.add_argument("--json", action="store_true", help="print the plan as JSON (canonical units)")
+    p.add_argument("-p", dest="params", action="append", metavar="NAME=VALUE",
+                   help="override a param or task argument, e.g. -p 'speed=20 mm/s' (repeatable)")
+    p.add_argument("--task", metavar="T", help="compile only task T, with its default arguments")
+    p.set_defaults(handler=handle)
+
+
+def handle(args) -> int:
+    from ..check import check
+    from ..compiler import lower
+    from ..errors import render
+    from ..syntax import parse
+    from .common import parse_overrides, print_json, read_program
+
+    text = read_program(args.file)
+    overrides = parse_overrides(args.params)
+    program = parse(text, args.file)
+    checked = check(program, text, args.file)
+    plan = lower(checked, overrides, task=args.task)
+    if args.json:
+        print_json(plan.to_json())
+    else:
+        sys.stdout.write(format_plan(plan))
+    checker_warnings = list(getattr(checked, "warnings", []))
+    if checker_warnings:  # the compiler's own warnings are part of the plan (shown above)
+        print(render(checker_warnings, text), file=sys.stderr)
+    return 0
+
+
+# ---- the readable table -------------------------------------------------------------------
+
+_SETPOINT_UNITS = {("velocity", False): "mm/s", ("velocity", True): "rad/s",
+                   ("force", False): "N", ("force", True): "N*mm"}
+
+
+def _g(x: float) -> str:
+    return f"{x:.4g}"
+
+
+def _law(d) -> str:
+    law = d.law
+    if law is None:
+        return "-"
+    if law.type == "I":
+        text = f"I ki {_g(law.ki)} /s"
+    elif law.type == "PI":
+        text = f"PI kp {_g(law.kp)} ki {_g(law.ki)} /s"
+    else:
+        g1, g2, g3 = law.gains
+        text = f"state_feedback g1 {_g(g1)} /s g2 {_g(g2)} g3 {_g(g3)} s"
+    if law.designed:
+        text += " (designed" + (f", speed {law.speed:.0%})" if law.speed != 1.0 else ")")
+    return text
+
+
+def _kvx(d) -> str:
+    if d.K_vx is None:
+        return "-"
+    if d.mode == "track":
+        return f"{_g(d.K_vx)} /s"
+    unit = "rad/(s*N*mm)" if d.rotational else "mm/(s*N)"
+    return f"{_g(d.K_vx)} {unit}"
+
+
+def _setpoint(d) -> str:
+    if d.mode == "track":
+        return f"on {d.source}"
+    unit = _SETPOINT_UNITS[(d.mode, d.rotational)]
+    text = f"{_g(d.setpoint)} {unit}"
+    if d.setpoint_expr is not None:
+        from ..syntax.printer import expr_text
+        text = expr_text(d.setpoint_expr)
+    return text
+
+
+def _predictions(d) -> str:
+    p = d.predictions
+    speed_unit = "rad/s" if d.rotational else "mm/s"
+    force_unit = "N*mm" if d.rotational else "N"
+    parts = []
+    if d.mode == "force":
+        if d.approach_speed:
+            parts.append(f"approach {_g(abs(d.approach_speed))} {speed_unit}")
+        if p.get("contact_loss_speed"):
+            parts.append(f"loses contact if the workpiece recedes faster than {_g(p['contact_loss_speed'])} {speed_unit}")
+        if "moving_world_force_error" in p:
+            parts.append(f"force error {_g(p['moving_world_force_error'])} {force_unit} against the moving workpiece")
+        if "arc_force_error" in p:
+            parts.append(f"arc force error {_g(p['arc_force_error'])} {force_unit}")
+        if "limit_cycle_bound" in p:
+            parts.append(f"static limit cycle <= {_g(p['limit_cycle_bound'])} {force_unit}")
+        if "rise_time_90" in p:
+            parts.append(f"90% rise {_g(p['rise_time_90'])} s")
+    stab = p.get("stability")
+    if stab:
+        verdict = "stable" if stab["stable"] else "UNSTABLE"
+        parts.append(f"{verdict} (gain margin {_g(stab['gain_margin'])})")
+    return ", ".join(parts) or "-"
+
+
+def format_plan(plan) -> str:
+    """The plan as a person reads it: a header, then one table per move in execution order."""
+    r = plan.robot
+    world = plan.world.name or plan.world.path or "-"
+    lines = [f"{plan.source}: world {world}; robot position loop {_g(r.omega)} rad/s, zeta {_g(r.zeta)}, "
+             f"{_g(r.rate)} Hz"]
+    comp = ", ".join(f"{k} {_g(v)}" for k, v in r.compliance.items())
+    lines.append(f"  compliance {comp} (mm/N, rotations rad/(N*mm))")
+    limits = ", ".join(f"{k} {_g(v)}" for k, v in r.limits.items() if v is not None)
+    if limits:
+        lines.append(f"  limits {limits}")
+    for i, move in enumerate(plan.sequence, 1):
+        lines.append("")
+        lines.append(f"move {i}: task {move.task}, line {move.line} (frame {move.frame.name}, "
+                     f"origin at {move.frame.origin}, orientation {move.frame.orientation})")
+        rows = [("dir", "mode", "setpoint", "law", "K_vx")]
+        for d in move.directions.values():
+            rows.append((d.name, d.mode, _setpoint(d), _law(d), _kvx(d)))
+        widths = [max(len(row[c]) for row in rows) for c in range(5)]
+        for row in rows:
+            lines.append(("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths))).rstrip())
+        for d in move.directions.values():
+            if d.predictions:
+                lines.append(f"  {d.name}: {_predictions(d)}")
+        contour = move.predictions.get("contour")
+        if contour:
+            lines.append(f"  contour: on an arc of r = {_g(contour['radius'])} mm at {_g(contour['tangential_speed'])} mm/s "
+                         f"the force error is v²/(r·K_f·K_tr) = {_g(contour['arc_force_error'])} N; contact is lost "
+                         f"above {_g(contour['arc_contact_loss_speed'])} mm/s")
+        for u in move.until:
+            extra = f" \"{u.message}\"" if u.message else ""
+            lines.append(f"  until {u.text} => {u.outcome}{extra}")
+        if move.feedforward:
+            lines.append("  feedforward " + ", ".join(f"{f.direction} {f.to_json()['value']}"
+                                                      + (" in world" if f.in_world else "") for f in move.feedforward))
+        if move.constraints:
+            lines.append("  constrain " + ", ".join(f"{c} orientation fixed to world" for c in move.constraints))
+    if not plan.sequence:
+        lines.append("")
+        lines.append("(nothing runs: no top-level `run` or move)")
+    if plan.warnings:
+        lines.append("")
+        for w in plan.warnings:
+            lines.append(f"{plan.source}:{w.line}:{w.col}: warning: {w.message}")
+            if w.hint:
+                lines.append(f"    hint: {w.hint}")
+    return "\n".join(lines) + "\n"

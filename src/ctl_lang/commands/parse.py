@@ -1,0 +1,38 @@
+# parse.py - `ctl parse FILE [--json]`: show the syntax tree of a program
+from __future__ import annotations
+
+import json
+import sys
+
+from .common import read_program
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("parse", help="parse a program and print its syntax tree",
+                              description="Parse a program and print its syntax tree: an indented "
+                              "outline with line:col of every node, or JSON with --json. "
+                              "Exit 0 when the program parses, 2 on a syntax error.")
+    p.add_argument("file", metavar="FILE", help="the program (.ctl), or - for standard input")
+    p.add_argument("--json", action="store_true", help="print the tree as JSON")
+    p.set_defaults(handler=run)
+
+
+def read_source(path: str) -> str:
+    """The program text of FILE, or of standard input for ``-``."""
+    return sys.stdin.read() if path == "-" else read_program(path)
+
+
+def run(args) -> int:
+    from ..syntax import parse
+    from ..syntax.dump import dump_json, dump_text
+
+    text = read_source(args.file)
+    program = parse(text, "<stdin>" if args.file == "-" else args.file)
+    if args.json:
+        json.dump(dump_json(program), sys.stdout, indent=2, ensure_ascii=False)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(dump_text(program))
+    return 0

@@ -1,0 +1,236 @@
+# run.py - `ctl run FILE`: compile a program and execute it against a backend
+"""``ctl run FILE [--task T] [-p name=value] [--trace out.csv] [--plot out.png] [--json]
+[--seed N] [--backend NAME] [--max-time S]``.
+
+Parse → check → lower → backend by name (entry-point group ``ctl_lang.backends``, default
+``pymunk``) → execute. Prints a table per move (which `until` line fired, when, final force and
+pose) or, with ``--json``, the summary of DESIGN.md §7. Every run writes a trace: ``--trace``,
+or ``<program stem>.trace.csv`` in the current folder. Exit codes: 0 done, 1 fail, 2 program
+error, 3 safe stop.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+__all__ = ["register", "handle", "run_file", "format_result", "default_trace_path"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run", help="run a program: the compliant moves under force control, with a trace",
+        description="Compile a program and execute it against a backend (default: the pymunk "
+                    "planar world). Prints which `until` line ended each move, when, and the final "
+                    "force and pose; writes the trace as CSV (one row per control tick).",
+        epilog="exit codes: 0 done, 1 a task failed, 2 program error, 3 safe stop")
+    p.add_argument("file", help="the .ctl program")
+    p.add_argument("--task", metavar="T", help="run only task T (with its default arguments)")
+    p.add_argument("-p", dest="params", action="append", metavar="NAME=VALUE",
+                   help="override a param or task argument, e.g. -p 'speed=20 mm/s' (repeatable)")
+    p.add_argument("--trace", metavar="OUT.csv",
+                   help="where to write the trace (default: <program>.trace.csv here)")
+    p.add_argument("--plot", metavar="OUT.png", help="also draw forces, velocities and the tool path")
+    p.add_argument("--json", action="store_true", help="print the run summary as JSON")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    p.add_argument("--backend", default="pymunk", metavar="NAME",
+                   help="backend to run against: an installed name (default pymunk; entry points "
+                        "ctl_lang.backends) or module:factory")
+    p.add_argument("--max-time", type=float, metavar="S",
+                   help="safe stop when the run goes beyond S seconds of simulated time")
+    p.set_defaults(handler=handle)
+
+
+def default_trace_path(program_path: str) -> str:
+    """``<stem>.trace.csv`` in the current folder (every run writes a trace, DESIGN.md §7)."""
+    stem = os.path.splitext(os.path.basename(program_path))[0] or "program"
+    return os.path.abspath(f"{stem}.trace.csv")
+
+
+def handle(args) -> int:
+    import signal
+
+    from ..cli import EXIT_SAFE_STOP
+    from .common import parse_overrides, print_json
+
+    # Ctrl-C must reach the tick loop as KeyboardInterrupt (a safe stop), even when the shell
+    # that started us had SIGINT ignored (background jobs).
+    try:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    except (ValueError, OSError):
+        pass
+    overrides = parse_overrides(args.params)
+    trace_path = os.path.abspath(args.trace) if args.trace else default_trace_path(args.file)
+    show_progress = not args.json and sys.stderr.isatty()
+    result, plan = run_file(args.file, overrides=overrides, task=args.task, seed=args.seed,
+                            backend_name=args.backend, trace_path=trace_path,
+                            progress=show_progress, max_time=args.max_time)
+    if args.plot:
+        try:
+            from ..runtime.plot import plot_run
+            plot_run(result, args.plot, plan=plan)
+        except Exception as exc:  # a plot must never hide the outcome of the run
+            print(f"warning: could not draw the plot: {exc}", file=sys.stderr)
+    if args.json:
+        print_json(result.to_json())
+    else:
+        sys.stdout.write(format_result(result, plan, args.file))
+        if args.plot:
+            print(f"plot:  {os.path.abspath(args.plot)}")
+    if result.outcome == "stopped":
+        print(f"{args.file}: {result.message}", file=sys.stderr)
+        return EXIT_SAFE_STOP
+    return result.exit_code
+
+
+def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name="pymunk",
+             trace_path=None, progress=False, max_time=None, watchdog=None):
+    """Compile the program at ``path`` and execute it; returns ``(RunResult, TaskPlan)``."""
+    from ..backends.base import BackendError
+    from ..check import check
+    from ..compiler import lower
+    from ..errors import CtlRuntimeError, Diagnostic, render
+    from ..runtime import execute
+    from ..syntax import parse
+    from .common import read_program
+
+    text = read_program(path)
+    program = parse(text, path)
+    checked = check(program, text, path)
+    plan = lower(checked, overrides or {}, task=task)
+    warnings = list(getattr(checked, "warnings", []))
+    if warnings:
+        print(render(warnings, text), file=sys.stderr)
+    for w in plan.warnings:
+        print(f"{path}:{w.line}:{w.col}: warning: {w.message}", file=sys.stderr)
+    try:
+        backend = _backend(backend_name)
+    except BackendError as exc:
+        raise CtlRuntimeError(Diagnostic(str(exc), file=path,
+                                         hint="the default backend is `pymunk`")) from None
+    bar = _Progress(plan) if progress else None
+    try:
+        result = execute(plan, backend, seed=seed, base_dir=os.path.dirname(os.path.abspath(path)),
+                         trace_path=trace_path, progress=bar, max_time=max_time, watchdog=watchdog)
+    except BackendError as exc:
+        raise CtlRuntimeError(Diagnostic(str(exc), file=path)) from None
+    finally:
+        if bar is not None:
+            bar.close()
+        try:
+            backend.close()
+        except Exception:
+            pass
+    return result, plan
+
+
+def _backend(name: str):
+    """A backend by entry-point name, or by ``module:factory`` (a backend not installed as a
+    package, e.g. a test double or a robot driver under development)."""
+    from ..backends.base import BackendError, load_backend
+
+    if ":" not in name:
+        return load_backend(name)
+    import importlib
+
+    module_name, _, attr = name.partition(":")
+    try:
+        factory = getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as exc:
+        raise BackendError(f"cannot load backend `{name}`: {exc}") from None
+    return factory()
+
+
+class _Progress:
+    """A one-line progress display on stderr, shown once a run has taken more than a second."""
+
+    def __init__(self, plan) -> None:
+        self.n = len(plan.sequence)
+        self.start = time.perf_counter()
+        self.shown = False
+        self.horizon = _time_horizon(plan)
+
+    def __call__(self, t: float, move: int) -> None:
+        elapsed = time.perf_counter() - self.start
+        if elapsed < 1.0:
+            return
+        self.shown = True
+        width = 30
+        if self.horizon:
+            frac = min(max(t / self.horizon, 0.0), 1.0)
+            filled = int(frac * width)
+            bar = "[" + "#" * filled + "." * (width - filled) + "]"
+        else:
+            bar = ""
+        rate = t / elapsed if elapsed > 0 else 0.0
+        sys.stderr.write(f"\r  move {move + 1}/{self.n}  t = {t:7.2f} s  {bar}  {rate:5.0f}x real time ")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\r" + " " * 79 + "\r")
+            sys.stderr.flush()
+
+
+def _time_horizon(plan) -> float:
+    """The longest run the `time > …` limits allow (sum over moves), or 0 when unknown."""
+    from ..syntax import ast
+
+    total = 0.0
+    for move in plan.sequence:
+        best = None
+        for u in move.until:
+            c = u.cond
+            if isinstance(c, ast.Compare) and isinstance(c.left, ast.Measure) and \
+                    c.left.quantity == "time" and c.op in (">", ">=") and isinstance(c.right, ast.Quantity):
+                best = c.right.value if best is None else min(best, c.right.value)
+        if best is None:
+            return 0.0
+        total += best
+    return total
+
+
+# ---- the readable table -------------------------------------------------------------------
+
+def _num(x, digits=2) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return f"{x:.{digits}f}"
+
+
+def format_result(result, plan, path: str) -> str:
+    """The per-move table ``ctl run`` prints, and the outcome, trace path and speed lines."""
+    header = ("#", "task", "line", "until that fired", "outcome", "t start", "t end",
+              "fx N", "fy N", "mz N*mm", "x mm", "y mm", "az deg")
+    rows = []
+    for k, m in enumerate(result.moves, 1):
+        fired = f"{m.fired_line}: {m.fired_text}" if m.fired_line is not None else (m.message or "-")
+        if m.outcome == "fail" and m.message:
+            fired += f'  "{m.message}"'
+        f = m.final
+        az = f["az"] * 180.0 / math.pi if f["az"] is not None and math.isfinite(f["az"]) else None
+        rows.append((str(k), m.task, str(m.line), fired, m.outcome, _num(m.t_start), _num(m.t_end),
+                     _num(f["fx"]), _num(f["fy"]), _num(f["mz"], 1), _num(f["x"]), _num(f["y"]),
+                     _num(az)))
+    world = plan.world.name or plan.world.path or "-"
+    lines = [f"{path}: world {world}, {len(plan.sequence)} move{'s' if len(plan.sequence) != 1 else ''} "
+             f"in the sequence"]
+    if rows:
+        widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+        right = {0, 2, 5, 6, 7, 8, 9, 10, 11, 12}
+
+        def fmt(cells):
+            return "  ".join(c.rjust(w) if i in right else c.ljust(w)
+                             for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
+        lines.append(fmt(header))
+        lines.append("  ".join("-" * w for w in widths))
+        lines.extend(fmt(r) for r in rows)
+    speed = ""
+    if result.wall_time > 0 and result.sim_time > 0:
+        speed = f" ({result.sim_time:.1f} s simulated in {result.wall_time:.2f} s, " \
+                f"{result.sim_time / result.wall_time:.0f}x real time)"
+    lines.append(f"outcome: {result.outcome} - {result.message}{speed}")
+    lines.append(f"trace: {result.trace.path}")
+    return "\n".join(lines) + "\n"

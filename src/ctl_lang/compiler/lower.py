@@ -1,0 +1,799 @@
+# lower.py - checked AST -> TaskPlan: resolve values, design laws, predict, check stability
+"""Lowering: a checked program becomes a :class:`~ctl_lang.compiler.plan.TaskPlan`.
+
+One visitor walks the tree, dispatching by node class (``visit_<Class>``). On the way it
+
+* evaluates params (with ``-p name=value`` overrides), task arguments (``run`` arguments over
+  defaults) and every constant to canonical values (:func:`ctl_lang.expr.evaluate`); setpoints that
+  vary in time and ``until`` conditions stay as resolved nodes (:func:`ctl_lang.expr.resolve`);
+* designs each force and tracking law (:mod:`.design`), checks its loop in discrete time
+  (:mod:`.stability`) and attaches the predictions of part II (:mod:`.predict`);
+* collects warnings with their source positions. Unstable designs are errors, reported all at
+  once.
+
+``TaskPlan.sequence`` holds the moves in execution order (top-level ``run`` statements expanded and
+bare top-level moves, which belong to task ``main``); ``TaskPlan.tasks`` each task's moves, with the
+arguments of its first top-level ``run`` (else its defaults).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from typing import Iterable, Mapping, Optional
+
+from .. import expr as ex
+from ..errors import CtlError, CtlSemanticError, CtlSyntaxError, CtlUnitError, Diagnostic
+from ..syntax import ast
+from ..units import (ANGLE, ANGULAR_VELOCITY, COMPLIANCE_ANGULAR, COMPLIANCE_LINEAR, DIMENSIONLESS,
+                     FORCE, LENGTH, RATE, STIFFNESS_LINEAR, TIME, TORQUE, VELOCITY, Dim, describe,
+                     format_quantity)
+from . import design, predict, stability
+from .plan import (PLANAR_DIRECTIONS, SPATIAL_DIRECTIONS, DirectionPlan, FeedforwardPlan, FramePlan,
+                   LawPlan, MovePlan, RobotPlan, TaskPlan, UntilPlan, Warning_, WorldPlan, is_rotation)
+
+__all__ = ["lower", "compile_warnings", "Lowerer", "HANDLED_BY_PARENT", "HANDLED_BY_EXPR"]
+
+# Node classes without a visit method of their own, and which visit method reads them.
+HANDLED_BY_PARENT = {
+    "Kwarg": "visit_WorldStmt, visit_PositionLoop, visit_Law",
+    "DirValue": "visit_Compliance",
+    "TaskParam": "visit_TaskStmt (bound by _bind_args)",
+    "CallArg": "visit_RunStmt (bound by _bind_args)",
+    "Outcome": "visit_UntilLine",
+}
+# Expression nodes: evaluated or resolved as a whole by ctl_lang.expr.
+HANDLED_BY_EXPR = {"Quantity", "Name", "Measure", "BinOp", "Neg", "Call"}
+
+MAIN_TASK = "main"
+ROTATION_STIFFNESS = Dim(length=1, force=1, angle=-1)  # N*mm/rad, read as 1/compliance
+DEFAULT_ROTATIONAL_COMPLIANCE = 1e-4  # rad/(N*mm)
+DEFAULT_TRANSLATIONAL_COMPLIANCE = 0.32  # mm/N, the paper's set-up (§5.2)
+
+
+def lower(checked, overrides: dict[str, str] | None = None, task: str | None = None) -> TaskPlan:
+    """Lower a checked program to its TaskPlan.
+
+    ``overrides`` maps param (or task argument) names to ctl source text (``"20 mm/s"``), as given
+    with ``ctl compile -p``; ``task`` compiles just that task, with its defaults, as the sequence.
+    Raises :class:`CtlSemanticError` (all problems at once) for unstable designs and bad values.
+    """
+    return Lowerer(checked, overrides or {}, task).run()
+
+
+def compile_warnings(checked) -> list[Diagnostic]:
+    """The compiler's warnings as diagnostics (what ``ctl check`` shows next to its own).
+
+    Raises :class:`CtlSemanticError` when the program cannot be compiled (an unstable law, ...).
+    """
+    plan = lower(checked)
+    return [Diagnostic(w.message, w.line, w.col, checked.path, w.hint, "warning") for w in plan.warnings]
+
+
+@dataclass
+class _Scope:
+    """Names visible where a move is lowered, and the task it belongs to."""
+
+    task: str
+    values: dict[str, ex.Value]
+
+
+@dataclass
+class _FrameDef:
+    """A frame statement, lowered: its plan, constraints and feedforward."""
+
+    plan: FramePlan
+    constraints: list[str] = field(default_factory=list)
+    feedforward: list[FeedforwardPlan] = field(default_factory=list)
+
+
+class _Abort(Exception):
+    """Stop lowering: an error was recorded that leaves nothing sensible to continue with."""
+
+
+class Lowerer:
+    """The lowering pass over one program (visitor dispatch by node class)."""
+
+    def __init__(self, checked, overrides: Mapping[str, str], task: Optional[str]):
+        self.checked = checked
+        self.path = getattr(checked, "path", "<input>")
+        self.text = getattr(checked, "text", "")
+        self.overrides = dict(overrides)
+        self.only_task = task
+        self.errors: list[Diagnostic] = []
+        self.world = WorldPlan()
+        self.robot = RobotPlan()
+        self._robot_given: dict[str, ast.Node] = {}
+        self._per_direction_compliance: dict[str, float] = {}
+        self._translation_compliance: Optional[float] = None
+        self.params: dict[str, ex.Value] = {}
+        self._param_nodes: dict[str, ast.ParamStmt] = {}
+        self.frames: dict[str, _FrameDef] = {}
+        self.tasks: dict[str, ast.TaskStmt] = {}
+        self.top_level: list[ast.Node] = []  # runs and bare moves, in source order
+        self.global_warnings: list[Warning_] = []
+        self._used_overrides: set[str] = set()
+        self._stability_cache: dict = {}
+        self._checker_warning_lines = {getattr(d, "line", 0) for d in getattr(checked, "warnings", [])
+                                       if "never end" in d.message or "forever" in d.message}
+        self.space = "planar"
+        self._move_warnings: list[Warning_] = []  # collected while one move is lowered
+        self._steady: dict[str, float] = {}  # steady setpoint of each direction of that move
+
+    # ---- driver -------------------------------------------------------------------------------
+
+    def run(self) -> TaskPlan:
+        program: ast.Program = self.checked.program
+        try:
+            self.space = _space_of(program)
+            self.robot.compliance = _default_compliance(self.space)
+            self._parsed_overrides = self._parse_overrides()
+            self.visit(program)
+            sequence, tasks = self._lower_tasks()
+        except _Abort:
+            sequence, tasks = [], {}
+        if self.errors:
+            raise CtlSemanticError(_dedupe_diagnostics(self.errors), source=self.text or None)
+        warnings = list(self.global_warnings)
+        for move in [*sequence, *(m for moves in tasks.values() for m in moves)]:
+            warnings.extend(move.warnings)
+        return TaskPlan(robot=self.robot, world=self.world, tasks=tasks, sequence=sequence,
+                        warnings=_dedupe_warnings(warnings), source=self.path)
+
+    def visit(self, node: ast.Node, *args):
+        method = getattr(self, f"visit_{type(node).__name__}", None)
+        if method is None:
+            raise TypeError(f"the lowering has no visit_{type(node).__name__}")  # a bug of ours
+        return method(node, *args)
+
+    # ---- diagnostics --------------------------------------------------------------------------
+
+    def _error(self, node: Optional[ast.Node], message: str, hint: str | None = None, fatal: bool = False):
+        span = getattr(node, "span", ast.NOWHERE) if node is not None else ast.NOWHERE
+        end = span.end_col if span.end_line == span.line else None
+        self.errors.append(Diagnostic(message, span.line, span.col, self.path, hint, "error", end))
+        if fatal:
+            raise _Abort()
+
+    def _raise_now(self, node, message, hint=None, cls=CtlSemanticError, file=None):
+        span = getattr(node, "span", ast.NOWHERE) if node is not None else ast.NOWHERE
+        raise cls(Diagnostic(message, span.line, span.col, file or self.path, hint), source=self.text or None)
+
+    @staticmethod
+    def _warning(node: ast.Node, message: str, hint: str | None = None) -> Warning_:
+        span = getattr(node, "span", ast.NOWHERE)
+        return Warning_(span.line, span.col, message, hint)
+
+    # ---- values -------------------------------------------------------------------------------
+
+    def _eval(self, node: ast.Node, values: Mapping[str, ex.Value]) -> ex.Value:
+        try:
+            return ex.evaluate(node, values)
+        except ex.DimensionError as exc:
+            self._expr_error(exc, values)
+
+    def _resolve(self, node: ast.Node, values: Mapping[str, ex.Value]) -> ast.Node:
+        try:
+            return ex.resolve(node, values)
+        except ex.DimensionError as exc:
+            self._expr_error(exc, values)
+
+    def _expr_error(self, exc: ex.DimensionError, values):
+        hint = exc.hint
+        cls = CtlUnitError
+        if exc.message.startswith("unknown name") and isinstance(exc.node, ast.Name):
+            cls = CtlSemanticError
+            close = difflib.get_close_matches(exc.node.id, list(values), n=1)
+            hint = hint or (f"did you mean `{close[0]}`?" if close else None)
+        elif exc.message.startswith(("division", "a measurement", "`ramp`")):
+            cls = CtlSemanticError
+        self._raise_now(exc.node, exc.message, hint, cls)
+
+    def _expect(self, node: ast.Node, value: ex.Value, dims: Iterable[Dim], what: str) -> ex.Value:
+        dims = tuple(dims)
+        if value.dim not in dims:
+            want = " or ".join(describe(d) for d in dims)
+            self._raise_now(node, f"{what}: expected {want}, got {describe(value.dim)}",
+                            f"write it in {_unit_of(dims[0])}", CtlUnitError)
+        return value
+
+    def _number(self, node: ast.Node, values, dims, what: str) -> float:
+        return float(self._expect(node, self._eval(node, values), dims, what).magnitude)
+
+    # ---- overrides (-p name=value) ------------------------------------------------------------
+
+    def _parse_overrides(self) -> dict[str, tuple[ast.Node, str]]:
+        from ..syntax import parse
+
+        out = {}
+        for name, text in self.overrides.items():
+            where = f"<-p {name}>"
+            try:
+                program = parse(f"param __p = {text}", where)
+            except CtlSyntaxError:
+                raise CtlSemanticError(Diagnostic(
+                    f"-p {name}={text}: not a value", file="<command line>",
+                    hint="write a number with its unit, e.g. -p 'speed=20 mm/s'")) from None
+            stmts = program.statements
+            if len(stmts) != 1 or not isinstance(stmts[0], ast.ParamStmt):
+                raise CtlSemanticError(Diagnostic(f"-p {name}={text}: not a single value",
+                                                  file="<command line>"))
+            out[name] = (stmts[0].value, text)
+        return out
+
+    def _override_value(self, name: str, current: Optional[ex.Value], values) -> Optional[ex.Value]:
+        """The overridden value of ``name`` (dimension-checked against ``current``), or None."""
+        if name not in self._parsed_overrides:
+            return None
+        node, text = self._parsed_overrides[name]
+        try:
+            value = ex.evaluate(node, values)
+        except ex.DimensionError as exc:
+            raise CtlSemanticError(Diagnostic(f"-p {name}={text}: {exc.message}", file="<command line>",
+                                              hint=exc.hint)) from None
+        self._used_overrides.add(name)
+        if current is not None and value.dim != current.dim:
+            raise CtlUnitError(Diagnostic(
+                f"-p {name}={text}: `{name}` is {describe(current.dim)}, got {describe(value.dim)}",
+                file="<command line>", hint=f"write the value in {_unit_of(current.dim)}, "
+                                            f"e.g. -p '{name}={format_quantity(current.magnitude, current.dim)}'"))
+        return value
+
+    def _check_overrides_known(self, task_args: Iterable[str]) -> None:
+        known = set(self.params) | set(task_args)
+        for name in self._parsed_overrides:
+            if name not in known:
+                close = difflib.get_close_matches(name, sorted(known), n=1)
+                hint = f"did you mean `{close[0]}`?" if close else (
+                    "the params are " + ", ".join(sorted(self.params)) if self.params else "this program has no params")
+                raise CtlSemanticError(Diagnostic(f"-p {name}: no param or task argument named `{name}`",
+                                                  file="<command line>", hint=hint))
+
+    # ---- program and declarations ----------------------------------------------------------
+
+    def visit_Program(self, node: ast.Program):
+        for statement in node.statements:
+            self.visit(statement)
+        task_args = {p.name for t in self.tasks.values() for p in t.params}
+        self._check_overrides_known(task_args)
+        self._finish_robot()
+
+    def visit_WorldStmt(self, node: ast.WorldStmt):
+        params = {}
+        for kw in node.params:  # Kwarg: handled here
+            params[kw.name] = float(self._eval(kw.value, self.params).magnitude)
+        self.world = WorldPlan(name=node.name, path=node.path, params=params, space=self.space)
+
+    def visit_RobotStmt(self, node: ast.RobotStmt):
+        for item in node.items:
+            self.visit(item)
+
+    def visit_PositionLoop(self, node: ast.PositionLoop):
+        for kw in node.params:  # Kwarg: handled here
+            if kw.name == "omega":
+                self.robot.omega = self._number(kw.value, self.params, (ANGULAR_VELOCITY, RATE),
+                                                "`omega` of the position loop")
+            elif kw.name == "zeta":
+                self.robot.zeta = self._number(kw.value, self.params, (DIMENSIONLESS,), "`zeta` of the position loop")
+            else:
+                close = difflib.get_close_matches(kw.name, ["omega", "zeta"], n=1)
+                self._error(kw, f"the position loop has no parameter `{kw.name}`",
+                            f"did you mean `{close[0]}`?" if close else "it takes omega and zeta")
+        if self.robot.omega <= 0 or not 0 < self.robot.zeta:
+            self._error(node, "the position loop needs omega > 0 and zeta > 0", fatal=True)
+
+    def visit_Compliance(self, node: ast.Compliance):
+        if node.value is not None:
+            self._translation_compliance = self._compliance_value(node.value, "x")
+        for dv in node.per_direction:  # DirValue: handled here
+            self._per_direction_compliance[dv.direction] = self._compliance_value(dv.value, dv.direction)
+
+    def _compliance_value(self, node: ast.Node, direction: str) -> float:
+        value = self._eval(node, self.params)
+        rotation = is_rotation(direction)
+        compliance_dim = COMPLIANCE_ANGULAR if rotation else COMPLIANCE_LINEAR
+        stiffness_dim = ROTATION_STIFFNESS if rotation else STIFFNESS_LINEAR
+        if value.dim == stiffness_dim and value.magnitude > 0:  # `3 N/mm` is read as 1/3 mm/N
+            return 1.0 / value.magnitude
+        self._expect(node, value, (compliance_dim,), f"the compliance of `{direction}`")
+        if value.magnitude <= 0:
+            self._error(node, f"the compliance of `{direction}` must be positive",
+                        "force control needs a passive compliance (paper §3.7)", fatal=True)
+        return float(value.magnitude)
+
+    def visit_Setting(self, node: ast.Setting):
+        if node.key == "rate":
+            rate = self._number(node.value, self.params, (RATE,), "the control rate")
+            if rate <= 0:
+                self._error(node.value, "the control rate must be positive", fatal=True)
+            self.robot.rate = rate
+        elif node.key == "resolution":
+            self.robot.resolution = self._number(node.value, self.params, (LENGTH,), "the position resolution")
+        elif node.key == "noise":
+            self.robot.noise = self._number(node.value, self.params, (FORCE,), "the force sensor noise")
+
+    def visit_Limit(self, node: ast.Limit):
+        dims = {"force": (FORCE,), "torque": (TORQUE,), "velocity": (VELOCITY, ANGULAR_VELOCITY)}[node.kind]
+        value = self._expect(node.value, self._eval(node.value, self.params), dims, f"the {node.kind} limit")
+        key = "angular_velocity" if value.dim == ANGULAR_VELOCITY else node.kind
+        self.robot.limits[key] = float(value.magnitude)
+
+    def _finish_robot(self):
+        compliance = _default_compliance(self.space)
+        if self._translation_compliance is not None:
+            for d in compliance:
+                if not is_rotation(d):
+                    compliance[d] = self._translation_compliance
+        compliance.update(self._per_direction_compliance)
+        self.robot.compliance = compliance
+
+    def visit_ParamStmt(self, node: ast.ParamStmt):
+        value = self._eval(node.value, self.params)
+        override = self._override_value(node.name, value, self.params)
+        self.params[node.name] = override if override is not None else value
+        self._param_nodes[node.name] = node
+
+    def visit_FrameStmt(self, node: ast.FrameStmt):
+        frame = _FrameDef(FramePlan(node.name))
+        for item in node.items:
+            self.visit(item, frame, _Scope(MAIN_TASK, self.params))
+        self.frames[node.name] = frame
+
+    def visit_OriginTool(self, node: ast.OriginTool, frame: _FrameDef, scope: _Scope):
+        frame.plan.origin, frame.plan.origin_point = "tool", None
+
+    def visit_OriginWorld(self, node: ast.OriginWorld, frame: _FrameDef, scope: _Scope):
+        x = self._number(node.x, scope.values, (LENGTH,), "the x of the frame origin")
+        y = self._number(node.y, scope.values, (LENGTH,), "the y of the frame origin")
+        frame.plan.origin, frame.plan.origin_point = "world", (x, y)
+
+    def visit_Orientation(self, node: ast.Orientation, frame: _FrameDef, scope: _Scope):
+        frame.plan.orientation = node.kind
+        frame.plan.angle = None
+        if node.angle is not None:
+            frame.plan.angle = self._number(node.angle, scope.values, (ANGLE, DIMENSIONLESS),
+                                            "the orientation angle")
+
+    def visit_Constraint(self, node: ast.Constraint, owner, scope: _Scope):
+        if node.subject not in owner.constraints:
+            owner.constraints.append(node.subject)
+
+    def visit_Feedforward(self, node: ast.Feedforward, owner, scope: _Scope):
+        dims = (ANGULAR_VELOCITY,) if is_rotation(node.direction) else (VELOCITY,)
+        resolved = self._resolve(node.value, scope.values)
+        if ex.is_constant(resolved):
+            self._expect(node.value, self._eval(resolved, {}), dims, f"the feedforward of `{node.direction}`")
+        owner.feedforward.append(FeedforwardPlan(node.direction, resolved, node.in_world))
+
+    def visit_TaskStmt(self, node: ast.TaskStmt):
+        self.tasks[node.name] = node  # lowered when run (arguments are bound per run)
+
+    def visit_RunStmt(self, node: ast.RunStmt, scope: Optional[_Scope] = None, stack: tuple = ()):
+        if scope is None:  # a top-level run: expanded after all declarations are known
+            self.top_level.append(node)
+            return []
+        task = self._task_named(node.task, node)
+        values = self._bind_args(task, node, scope.values)
+        return self._expand(task, values, stack)
+
+    def visit_MoveStmt(self, node: ast.MoveStmt, scope: Optional[_Scope] = None):
+        if scope is None:  # a bare top-level move: task `main`
+            self.top_level.append(node)
+            return None
+        return self._lower_move(node, scope)
+
+    # ---- tasks and runs -------------------------------------------------------------------------
+
+    def _task_named(self, name: str, node: ast.Node) -> ast.TaskStmt:
+        if name not in self.tasks:
+            close = difflib.get_close_matches(name, list(self.tasks), n=1)
+            self._raise_now(node, f"no task named `{name}`",
+                            f"did you mean `{close[0]}`?" if close else "define it with `task NAME { … }`")
+        return self.tasks[name]
+
+    def _bind_args(self, task: ast.TaskStmt, run: Optional[ast.RunStmt], caller: Mapping[str, ex.Value],
+                   required: bool = True) -> Optional[dict[str, ex.Value]]:
+        """Values of the task's arguments: run arguments, else defaults; then -p overrides."""
+        names = [p.name for p in task.params]
+        given: dict[str, tuple[ast.Node, ex.Value]] = {}
+        for i, arg in enumerate(run.args if run else ()):  # CallArg: handled here
+            if arg.name is None:
+                if i >= len(names):
+                    self._raise_now(arg, f"`{task.name}` takes {len(names)} argument{'s' if len(names) != 1 else ''}, "
+                                         f"got {len(run.args)}")
+                name = names[i]
+            else:
+                name = arg.name
+                if name not in names:
+                    close = difflib.get_close_matches(name, names, n=1)
+                    self._raise_now(arg, f"`{task.name}` has no argument `{name}`",
+                                    f"did you mean `{close[0]}`?" if close else
+                                    ("its arguments are " + ", ".join(names)) if names else "it takes no arguments")
+            if name in given:
+                self._raise_now(arg, f"argument `{name}` of `{task.name}` is given twice")
+            given[name] = (arg, self._eval(arg.value, caller))
+        values = dict(self.params)
+        for p in task.params:  # TaskParam: handled here
+            if p.name in given:
+                value = given[p.name][1]
+                if p.default is not None:
+                    default = self._eval(p.default, values)
+                    if default.dim != value.dim and not default.magnitude == 0:
+                        self._raise_now(given[p.name][0], f"argument `{p.name}` of `{task.name}` is "
+                                        f"{describe(default.dim)} (its default), got {describe(value.dim)}",
+                                        cls=CtlUnitError)
+            elif p.default is not None:
+                value = self._eval(p.default, values)
+            elif p.name in self._parsed_overrides and p.name not in self.params:
+                value = self._override_value(p.name, None, values)
+            else:
+                if not required:
+                    return None
+                self._raise_now(run or task, f"`{task.name}` needs a value for its argument `{p.name}`",
+                                f"write `run {task.name}({p.name} = …)` or give it a default")
+            if p.name not in self.params:
+                override = self._override_value(p.name, value, values)
+                value = override if override is not None else value
+            values[p.name] = value
+        return values
+
+    def _expand(self, task: ast.TaskStmt, values: dict[str, ex.Value], stack: tuple = ()) -> list[MovePlan]:
+        if task.name in stack:
+            self._raise_now(task, f"task `{task.name}` runs itself (through {' → '.join(stack + (task.name,))})")
+        scope = _Scope(task.name, values)
+        moves: list[MovePlan] = []
+        for item in task.body:
+            if isinstance(item, ast.RunStmt):
+                moves.extend(self.visit_RunStmt(item, scope, stack + (task.name,)))
+            else:
+                moves.append(self.visit(item, scope))
+        return moves
+
+    def _lower_tasks(self) -> tuple[list[MovePlan], dict[str, list[MovePlan]]]:
+        main_scope = _Scope(MAIN_TASK, self.params)
+        first_run = {}
+        for node in self.top_level:
+            if isinstance(node, ast.RunStmt):
+                first_run.setdefault(node.task, node)
+        sequence: list[MovePlan] = []
+        if self.only_task is not None:
+            if self.only_task == MAIN_TASK and MAIN_TASK not in self.tasks:
+                sequence = [self._lower_move(m, main_scope) for m in self.top_level if isinstance(m, ast.MoveStmt)]
+            else:
+                task = self._task_named(self.only_task, None)
+                sequence = self._expand(task, self._bind_args(task, None, self.params))
+        else:
+            for node in self.top_level:
+                if isinstance(node, ast.RunStmt):
+                    task = self._task_named(node.task, node)
+                    sequence.extend(self._expand(task, self._bind_args(task, node, self.params)))
+                else:
+                    sequence.append(self._lower_move(node, main_scope))
+        tasks: dict[str, list[MovePlan]] = {}
+        for name, task in self.tasks.items():
+            run = first_run.get(name)
+            values = self._bind_args(task, run, self.params, required=False)
+            if values is None:
+                missing = [p.name for p in task.params if p.default is None]
+                self.global_warnings.append(self._warning(
+                    task, f"task `{name}` is not compiled on its own: it is never run at top level and "
+                          f"has no default for {', '.join(f'`{m}`' for m in missing)}"))
+                continue
+            tasks[name] = self._expand(task, values)
+        bare = [m for m in self.top_level if isinstance(m, ast.MoveStmt)]
+        if bare:
+            tasks[MAIN_TASK] = [self._lower_move(m, main_scope) for m in bare]
+        return sequence, tasks
+
+    # ---- moves ---------------------------------------------------------------------------------
+
+    def _lower_move(self, node: ast.MoveStmt, scope: _Scope) -> MovePlan:
+        if node.frame not in self.frames:
+            close = difflib.get_close_matches(node.frame, list(self.frames), n=1)
+            self._raise_now(node, f"no frame named `{node.frame}`",
+                            f"did you mean `{close[0]}`?" if close else "define it with `frame NAME { … }`")
+        frame = self.frames[node.frame]
+        self._move_warnings, self._steady = [], {}
+        move = MovePlan(task=scope.task, line=node.span.line, col=node.span.col,
+                        frame=_copy_frame(frame.plan), directions={},
+                        constraints=(), feedforward=list(frame.feedforward))
+        constraints = list(frame.constraints)
+        holder = _FrameDef(move.frame, constraints, move.feedforward)
+        written: dict[str, ast.Node] = {}
+        for item in node.items:
+            if isinstance(item, (ast.VelocityDir, ast.ForceDir, ast.TrackDir)):
+                plan = self.visit(item, scope)
+                move.directions[item.direction] = plan
+                written[item.direction] = item
+            else:
+                self.visit(item, holder, scope)
+        order = SPATIAL_DIRECTIONS if self.space == "spatial" else PLANAR_DIRECTIONS
+        move.directions = {d: move.directions[d] for d in sorted(
+            move.directions, key=lambda d: order.index(d) if d in order else len(order))}
+        move.constraints = tuple(constraints)
+        move.until = self.visit(node.until, scope) if node.until is not None else []
+        self._analyse_move(node, move, written)
+        return move
+
+    def _setpoint(self, node: ast.Node, scope: _Scope, dims, what: str):
+        """(value at t = 0, resolved node if time-varying, steady value) of a setpoint."""
+        resolved = self._resolve(node, scope.values)
+        if ex.is_constant(resolved):
+            value = self._expect(node, self._eval(resolved, {}), dims, what)
+            return float(value.magnitude), None, float(value.magnitude)
+        try:
+            dim = ex.infer(resolved, {})
+        except ex.DimensionError as exc:
+            self._expr_error(exc, scope.values)
+        self._expect(node, ex.Value(0.0, dim), dims, what)
+        f = ex.compile_expr(resolved)
+
+        def no_measure(direction, quantity):
+            raise ex.DimensionError("a setpoint cannot depend on a measurement", node)
+        try:
+            at_start, steady = f(0.0, no_measure), f(1e9, no_measure)
+        except ex.DimensionError as exc:
+            self._expr_error(exc, scope.values)
+        return float(at_start), resolved, float(steady)
+
+    def _compliance(self, direction: str) -> float:
+        if direction in self.robot.compliance:
+            return self.robot.compliance[direction]
+        return DEFAULT_ROTATIONAL_COMPLIANCE if is_rotation(direction) else DEFAULT_TRANSLATIONAL_COMPLIANCE
+
+    def visit_VelocityDir(self, node: ast.VelocityDir, scope: _Scope) -> DirectionPlan:
+        dims = (ANGULAR_VELOCITY,) if is_rotation(node.direction) else (VELOCITY,)
+        value, expr_node, steady = self._setpoint(node.value, scope, dims, f"the velocity of `{node.direction}`")
+        self._steady[node.direction] = steady
+        return DirectionPlan(node.direction, "velocity", value, expr_node,
+                             compliance=self._compliance(node.direction),
+                             line=node.span.line, col=node.span.col)
+
+    def visit_ForceDir(self, node: ast.ForceDir, scope: _Scope) -> DirectionPlan:
+        rotation = is_rotation(node.direction)
+        dims = (TORQUE,) if rotation else (FORCE,)
+        value, expr_node, steady = self._setpoint(node.value, scope, dims,
+                                                  f"the {'torque' if rotation else 'force'} of `{node.direction}`")
+        spec = self.visit(node.law, scope, "force") if node.law is not None else None
+        law = design.design_force_law(spec, self.robot.omega, self.robot.zeta)
+        c = self._compliance(node.direction)
+        K_vx = design.K_vx_force(law, c)
+        plan = DirectionPlan(node.direction, "force", value, expr_node, law=law, compliance=c, K_vx=K_vx,
+                             approach_speed=predict.approach_speed(K_vx, steady),
+                             line=node.span.line, col=node.span.col)
+        self._steady[node.direction] = steady
+        plan.predictions["K_vx"] = K_vx
+        plan.predictions["approach_speed"] = plan.approach_speed  # eq. (15)
+        plan.predictions["contact_loss_speed"] = predict.contact_loss_speed(K_vx, steady)  # eq. (17)
+        if self.robot.resolution > 0 and not rotation:
+            plan.predictions["limit_cycle_bound"] = predict.limit_cycle_bound(c, self.robot.resolution)  # eq. (21)
+        self._stability(plan, node.law or node, f"the force law of `{node.direction}`")
+        return plan
+
+    def visit_TrackDir(self, node: ast.TrackDir, scope: _Scope) -> DirectionPlan:
+        spec = self.visit(node.law, scope, "track") if node.law is not None else None
+        law = design.design_tracking_law(spec, self.robot.omega)
+        K_vx = design.K_vx_tracking(law)
+        plan = DirectionPlan(node.direction, "track", None, source=node.source, law=law,
+                             compliance=self._compliance(node.direction), K_vx=K_vx,
+                             line=node.span.line, col=node.span.col)
+        plan.predictions["K_vx"] = K_vx
+        self._stability(plan, node.law or node, f"the tracking law of `{node.direction}`")
+        return plan
+
+    def visit_Law(self, node: ast.Law, scope: _Scope, kind: str) -> Optional[design.LawSpec]:
+        allowed = ("I", "PI", "state_feedback") if kind == "force" else ("I", "PI")
+        if node.name not in allowed:
+            close = difflib.get_close_matches(node.name, allowed, n=1)
+            where = "a force direction" if kind == "force" else "a tracking direction"
+            self._error(node, f"`{node.name}` is not a law for {where}",
+                        f"did you mean `{close[0]}`?" if close else "the laws are " + ", ".join(allowed), fatal=True)
+        known = design.LAW_ARGS[node.name]
+        args: dict[str, float] = {}
+        for kw in node.args:  # Kwarg: handled here
+            if kw.name not in known:
+                close = difflib.get_close_matches(kw.name, list(known), n=1)
+                self._error(kw, f"`{node.name}` has no gain `{kw.name}`",
+                            f"did you mean `{close[0]}`?" if close else f"its arguments are {', '.join(known)}")
+                continue
+            value = self._eval(kw.value, scope.values)
+            kind_of = known[kw.name]
+            dims = {"rate": (RATE, ANGULAR_VELOCITY) if kw.name == "omega" else (RATE,), "number": (DIMENSIONLESS,),
+                    "time": (TIME,), "fraction": (DIMENSIONLESS,)}[kind_of]
+            self._expect(kw.value, value, dims, f"`{kw.name}` of {node.name}")
+            if value.magnitude < 0 or (kind_of == "fraction" and value.magnitude == 0):
+                self._error(kw.value, f"`{kw.name}` of {node.name} must be positive")
+            args[kw.name] = float(value.magnitude)
+        spec = design.LawSpec(node.name, args)
+        if "speed" in args and all(k in args for k in known if k not in ("speed", "omega")):
+            self._move_warnings.append(self._warning(
+                node, f"`speed` has no effect: every gain of this {node.name} is written", "remove `speed` or a gain"))
+        return spec
+
+    def _stability(self, plan: DirectionPlan, node: ast.Node, what: str) -> None:
+        law = plan.law
+        law_type, gains = stability.law_gains(law)
+        model = stability.LoopModel(self.robot.omega, self.robot.zeta, self.robot.period, self.robot.delay)
+        key = (law_type, gains, model)
+        if key not in self._stability_cache:
+            result = stability.analyse(law_type, gains, model)
+            rise = stability.rise_time(law_type, gains, model) if result.stable else None
+            self._stability_cache[key] = (result, rise)
+        result, rise = self._stability_cache[key]
+        plan.predictions["stability"] = result.to_json()
+        if plan.mode == "force" and rise is not None:
+            plan.predictions["rise_time_90"] = round(rise, 4)
+        rate = f"{self.robot.rate:g} Hz"
+        if not result.stable:
+            self._error(node, f"{what} is unstable at {rate}: {_law_text(law)} gives a closed-loop pole at "
+                              f"|z| = {result.spectral_radius:.3f}",
+                        f"the largest stable gains of this form are {result.gain_margin:.0%} of these: "
+                        f"{_law_text(_scaled(law, result.gain_margin))}" if result.gain_margin > 0 else
+                        "lower the gains or raise the rate")
+        elif result.nearly_unstable:
+            self._move_warnings.append(self._warning(
+                node, f"{what} is nearly unstable at {rate}: the gains are {1 / result.gain_margin:.0%} of the "
+                      f"stability limit (limit: {_law_text(_scaled(law, result.gain_margin))})",
+                "lower the gains (e.g. `speed = 50 %`) or raise the rate"))
+
+    def visit_Until(self, node: ast.Until, scope: _Scope) -> list[UntilPlan]:
+        return [self.visit(line, scope) for line in node.lines]
+
+    def visit_UntilLine(self, node: ast.UntilLine, scope: _Scope) -> UntilPlan:
+        cond = self.visit(node.cond, scope)
+        duration = None
+        if node.duration is not None:
+            duration = self._number(node.duration, scope.values, (TIME,), "the `for` duration")
+        outcome = node.outcome  # Outcome: handled here
+        return UntilPlan(node.span.line, node.span.col, cond, duration, outcome.kind, outcome.message)
+
+    def visit_Compare(self, node: ast.Compare, scope: _Scope) -> ast.Compare:
+        return ast.Compare(node.op, self._resolve(node.left, scope.values),
+                           self._resolve(node.right, scope.values), node.span)
+
+    def visit_BoolOp(self, node: ast.BoolOp, scope: _Scope) -> ast.BoolOp:
+        return ast.BoolOp(node.op, self.visit(node.left, scope), self.visit(node.right, scope), node.span)
+
+    def visit_Not(self, node: ast.Not, scope: _Scope) -> ast.Not:
+        return ast.Not(self.visit(node.operand, scope), node.span)
+
+    # ---- move analysis: warnings and move-level predictions ------------------------------------
+
+    def _analyse_move(self, node: ast.MoveStmt, move: MovePlan, written: dict[str, ast.Node]) -> None:
+        warnings: list[Warning_] = list(self._move_warnings)
+        steady = self._steady
+        limits = self.robot.limits
+        velocity_dirs = [d for d in move.directions.values() if d.mode == "velocity" and not d.rotational]
+        moving = [d for d in velocity_dirs if d.setpoint or d.setpoint_expr is not None or steady.get(d.name)]
+        for name, d in move.directions.items():
+            source = written[name]
+            if d.mode == "force":
+                f_d = steady.get(name, d.setpoint or 0.0)
+                peak = max(abs(f_d), abs(d.setpoint or 0.0))
+                limit = limits.get("torque" if d.rotational else "force")
+                unit = "N*mm" if d.rotational else "N"
+                if limit is not None and peak > limit:
+                    warnings.append(self._warning(
+                        source.value, f"the {'torque' if d.rotational else 'force'} setpoint of `{name}` "
+                                      f"({peak:g} {unit}) is above the robot's limit ({limit:g} {unit}): "
+                                      "supervision will stop the robot", "lower the setpoint or raise the limit"))
+                vlimit = limits.get("angular_velocity" if d.rotational else "velocity")
+                if vlimit is not None and d.approach_speed is not None and abs(d.approach_speed) > vlimit:
+                    vunit = "rad/s" if d.rotational else "mm/s"
+                    warnings.append(self._warning(
+                        source, f"the approach speed of `{name}` (K_vx·F_d = {abs(d.approach_speed):.3g} {vunit}, "
+                                f"eq. 15) is above the robot's velocity limit ({vlimit:g} {vunit})",
+                        (f"lower the force, or slow the law (e.g. `using {d.law.type}(speed = "
+                         f"{max(1, math.floor(100 * vlimit / abs(d.approach_speed)))} %)`)") if d.law.designed else
+                        f"lower the force or the integral gain (K_vx = c·ki) by "
+                        f"{abs(d.approach_speed) / vlimit:.2g}x"))
+                v0 = self.world.params.get("velocity")
+                if v0 is not None and name == "y" and d.K_vx:
+                    # known workpiece motion fed forward (paper §3.5) leaves only the rest as error
+                    v0 -= sum(_constant(f.value) for f in move.feedforward if f.direction == name)
+                    d.predictions["moving_world_force_error"] = predict.moving_world_force_error(d.K_vx, v0)  # eq. (16)
+                    if v0 > predict.contact_loss_speed(d.K_vx, f_d):
+                        warnings.append(self._warning(
+                            source, f"contact will be lost: the workpiece moves away at {v0:g} mm/s, faster than "
+                                    f"K_vx·F_d = {predict.contact_loss_speed(d.K_vx, f_d):.3g} mm/s (eq. 17)",
+                            "raise the force or the gains (K_vx)"))
+            elif d.mode == "track" and d.source == "velocity" and not moving:
+                warnings.append(self._warning(
+                    source, f"`{name}` tracks on velocity, but every velocity direction of this move is zero: "
+                            "the direction of motion, and so the tracking estimate, is undefined",
+                    "give a velocity direction a nonzero setpoint, or `track on force`"))
+        self._contour_prediction(move, written, warnings)
+        if node.until is None and node.span.line not in self._checker_warning_lines:
+            warnings.append(self._warning(node, "this move has no `until`: it never ends",
+                                          "add an end condition, e.g. `until time > 10 s`"))
+        move.warnings = _dedupe_warnings(warnings)
+
+    def _contour_prediction(self, move: MovePlan, written, warnings: list[Warning_]) -> None:
+        radius = self.world.params.get("radius", predict.ARC_RADIUS.get(self.world.name or ""))
+        if radius is None:
+            return
+        velocity = [d for d in move.directions.values() if d.mode == "velocity" and not d.rotational]
+        force = [d for d in move.directions.values() if d.mode == "force" and not d.rotational and d.K_vx]
+        track = [d for d in move.directions.values() if d.mode == "track" and d.K_vx]
+        if not (velocity and force and track):
+            return
+        speed = max(abs(self._steady.get(d.name, d.setpoint or 0.0)) for d in velocity)
+        if speed == 0:
+            return
+        f, tr = force[0], track[0]
+        f_d = self._steady.get(f.name, f.setpoint or 0.0)
+        error = predict.arc_force_error(speed, radius, f.K_vx, tr.K_vx)  # eq. (25)
+        loss = predict.arc_contact_loss_speed(f_d, radius, f.K_vx, tr.K_vx)
+        arc = {"radius": radius, "tangential_speed": speed, "force_direction": f.name,
+               "tracking_direction": tr.name, "arc_force_error": error, "arc_contact_loss_speed": loss}
+        move.predictions["contour"] = arc
+        f.predictions["arc_force_error"] = error
+        if error >= abs(f_d):
+            warnings.append(self._warning(
+                written[f.name], f"contact will be lost on the arcs: the force error v²/(r·K_f·K_tr) = {error:.3g} N "
+                                 f"(eq. 25, r = {radius:g} mm) is at least the setpoint {abs(f_d):g} N",
+                f"go slower than {loss:.3g} mm/s, or raise the force or the gains"))
+
+
+# ---- helpers -------------------------------------------------------------------------------------
+
+def _space_of(program: ast.Program) -> str:
+    for node in ast.walk(program):
+        if isinstance(node, (ast.VelocityDir, ast.ForceDir, ast.TrackDir)) and node.direction in ("z", "ax", "ay"):
+            return "spatial"
+    return "planar"
+
+
+def _default_compliance(space: str) -> dict[str, float]:
+    names = SPATIAL_DIRECTIONS if space == "spatial" else PLANAR_DIRECTIONS
+    return {d: DEFAULT_ROTATIONAL_COMPLIANCE if is_rotation(d) else DEFAULT_TRANSLATIONAL_COMPLIANCE for d in names}
+
+
+def _constant(node: ast.Node) -> float:
+    """The value of a resolved constant node (0 for one that varies in time)."""
+    return float(node.value) if isinstance(node, ast.Quantity) and ex.is_constant(node) else 0.0
+
+
+def _copy_frame(frame: FramePlan) -> FramePlan:
+    return FramePlan(frame.name, frame.origin, frame.origin_point, frame.orientation, frame.angle)
+
+
+def _unit_of(dim: Dim) -> str:
+    from ..units import canonical_unit
+    return canonical_unit(dim) or "a plain number"
+
+
+def _scaled(law: LawPlan, factor: float) -> LawPlan:
+    return LawPlan(law.type, kp=law.kp * factor, ki=law.ki * factor, speed=law.speed, designed=law.designed,
+                   gains=tuple(g * factor for g in law.gains), poles=law.poles)
+
+
+def _law_text(law: LawPlan) -> str:
+    """``PI kp 1, ki 11 /s``: a law and its gains for messages and tables."""
+    if law.type == "I":
+        return f"I ki {law.ki:.3g} /s"
+    if law.type == "PI":
+        return f"PI kp {law.kp:.3g}, ki {law.ki:.3g} /s"
+    g1, g2, g3 = law.gains
+    return f"state_feedback g1 {g1:.3g} /s, g2 {g2:.3g}, g3 {g3:.3g} s"
+
+
+def _dedupe_warnings(warnings: Iterable[Warning_]) -> list[Warning_]:
+    seen, out = set(), []
+    for w in warnings:
+        key = (w.line, w.col, w.message)
+        if key not in seen:
+            seen.add(key)
+            out.append(w)
+    return sorted(out, key=lambda w: (w.line, w.col))
+
+
+def _dedupe_diagnostics(diagnostics: Iterable[Diagnostic]) -> list[Diagnostic]:
+    seen, out = set(), []
+    for d in diagnostics:
+        key = (d.line, d.col, d.message)
+        if key not in seen:
+            seen.add(key)
+            out.append(d)
+    return out

@@ -1,0 +1,298 @@
+# report.py - what the REPL prints: outcomes of moves, the world state, plans, help
+"""Text (and JSON lines) the REPL shows a person; canonical units throughout (mm, N, N*mm, s, rad;
+angles are also shown in degrees where a person reads them)."""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Optional
+
+from ..syntax import ast
+
+__all__ = ["execution_text", "execution_json", "fired_until", "definition_text", "pose_text",
+           "state_text", "plan_text", "plan_warnings", "help_text"]
+
+
+def _num(value, width: int = 8, digits: int = 2) -> str:
+    if value is None:
+        return "—".rjust(width)
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return str(value).rjust(width)
+    text = f"{value:{width}.{digits}f}"
+    return text.replace("-0." + "0" * digits, " 0." + "0" * digits)  # no "-0.00"
+
+
+def _f(value: float, digits: int = 2) -> str:
+    """A number for a person: fixed digits, and never ``-0.00``."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
+
+
+def pose_text(pose) -> str:
+    """``x 0.00 mm, y 12.30 mm, az 0.00°`` for a Pose (or any object with x, y, az)."""
+    return f"x {_f(pose.x)} mm, y {_f(pose.y)} mm, az {_f(math.degrees(pose.az))}°"
+
+
+def _force_line(final: dict) -> str:
+    return (f"force  fx {_num(final.get('fx'))} N    fy {_num(final.get('fy'))} N    "
+            f"mz {_num(final.get('mz'))} N*mm")
+
+
+def _pose_line(final: dict) -> str:
+    az = final.get("az")
+    return (f"pose   x  {_num(final.get('x'))} mm   y  {_num(final.get('y'))} mm   "
+            f"az {_num(math.degrees(az) if az is not None else None)} deg")
+
+
+def _where(combined, line: int) -> tuple[str, int]:
+    """A line of the session program as ``(file, line)`` of the text it was typed in."""
+    found = combined.locate(line) if line else None
+    if not found:
+        return "<session>", line
+    entry, first = found
+    return entry.file, entry.line + line - first
+
+
+def _move_node(program: ast.Program, line: int) -> Optional[ast.MoveStmt]:
+    for node in ast.walk(program):
+        if isinstance(node, ast.MoveStmt) and node.span.line == line:
+            return node
+    return None
+
+
+def fired_until(rec, m) -> Optional[tuple[int, str, str, int]]:
+    """Which until line of the move fired: ``(index, source text, file, line)`` or None.
+
+    The text is the line as the person typed it (``y force > 0.9 * f for 0.2 s``), not the
+    resolved condition of the plan.
+    """
+    if not m.fired_line:
+        return None
+    file, line = _where(rec.combined, m.fired_line)
+    move = _move_node(rec.program, m.line) if rec.program is not None else None
+    index = m.fired_index
+    if move is not None and move.until is not None:
+        lines = move.until.lines
+        if index is None:
+            index = next((i for i, u in enumerate(lines) if u.span.line == m.fired_line), None)
+        if index is not None and 0 <= index < len(lines):
+            sp = lines[index].span
+            text = re.sub(r"\s+", " ", rec.combined.text[sp.start_pos:sp.end_pos]).strip()
+            if not move.until.block and text.startswith("until "):
+                text = text[len("until "):]  # a one-line until: its span starts at the keyword
+            return index, text, file, line
+    return (index if index is not None else -1), (m.fired_text or ""), file, line
+
+
+def _outcome_text(outcome: str, message: str) -> str:
+    if outcome == "fail":
+        return f'fail "{message}"' if message else "fail"
+    if outcome == "stopped":
+        return f"safe stop: {message}" if message else "safe stop"
+    return outcome
+
+
+def execution_text(rec) -> str:
+    """The outcome of an executed move or run: what fired, when, final force and pose."""
+    entry = rec.entry
+    what = "move" if isinstance(entry.node, ast.MoveStmt) else f"run {entry.node.task}"
+    if rec.interrupted and not rec.moves:
+        return f"[{entry.number}] {what}: stopped by Ctrl-C (zero velocity commanded)"
+    moves = rec.moves
+    if not moves:
+        return f"[{entry.number}] {what}: no move ran"
+    overall = getattr(rec.result, "outcome", None) or moves[-1].outcome
+    message = getattr(rec.result, "message", "") or moves[-1].message
+    if rec.interrupted:
+        overall, message = "stopped", "Ctrl-C"
+    lines = []
+    t0, t1 = moves[0].t_start, moves[-1].t_end
+    if len(moves) == 1 and isinstance(entry.node, ast.MoveStmt):
+        m = moves[0]
+        lines.append(f"[{entry.number}] {what} → {_outcome_text(m.outcome, m.message)} after "
+                     f"{m.t_end - m.t_start:.2f} s (t = {m.t_end:.2f} s)")
+        lines += _move_details(rec, m)
+        return "\n".join(lines)
+    lines.append(f"[{entry.number}] {what} → {_outcome_text(overall, message)} "
+                 f"({len(moves)} move{'s' if len(moves) != 1 else ''}, t = {t0:.2f} → {t1:.2f} s)")
+    for i, m in enumerate(moves, 1):
+        file, line = _where(rec.combined, m.line)
+        lines.append(f"  move {i} ({m.task}, {file}:{line}) → {_outcome_text(m.outcome, m.message)} "
+                     f"after {m.t_end - m.t_start:.2f} s")
+        lines += _move_details(rec, m)
+    return "\n".join(lines)
+
+
+def _move_details(rec, m) -> list[str]:
+    out = []
+    fired = fired_until(rec, m)
+    if fired:
+        _, text, file, line = fired
+        out.append(f"      fired  {text or '(line ' + str(line) + ')'}    ({file}:{line})")
+    elif m.outcome != "stopped":
+        out.append("      fired  (none)")
+    out.append("      " + _force_line(m.final))
+    out.append("      " + _pose_line(m.final))
+    return out
+
+
+def execution_json(rec) -> dict:
+    """One JSON line per execution (``ctl repl --json``); keys as ``ctl run --json`` moves."""
+    entry = rec.entry
+    moves = []
+    for m in rec.moves:
+        file, line = _where(rec.combined, m.line)
+        fired = fired_until(rec, m)
+        moves.append({
+            "task": m.task, "file": file, "line": line,
+            "fired_line": fired[3] if fired else None,
+            "fired_index": fired[0] if fired else None,
+            "fired_text": fired[1] if fired else None,
+            "outcome": m.outcome, "message": m.message,
+            "t_start": m.t_start, "t_end": m.t_end, "final": dict(m.final)})
+    overall = getattr(rec.result, "outcome", None) or (rec.moves[-1].outcome if rec.moves else "stopped")
+    if rec.interrupted:
+        overall = "stopped"
+    return {"input": entry.number,
+            "statement": "move" if isinstance(entry.node, ast.MoveStmt) else "run",
+            "outcome": overall, "message": str(getattr(rec.result, "message", "") or ""),
+            "interrupted": rec.interrupted, "moves": moves}
+
+
+def definition_text(node, redefined: bool) -> str:
+    """A one-line confirmation of an accepted definition."""
+    verb = "redefined" if redefined else "defined"
+    if isinstance(node, ast.ParamStmt):
+        from ..syntax.printer import expr_text
+        return f"param {node.name} = {expr_text(node.value)} ({verb})"
+    if isinstance(node, ast.FrameStmt):
+        return f"frame {node.name} {verb}"
+    if isinstance(node, ast.TaskStmt):
+        n = sum(1 for b in node.body if isinstance(b, ast.MoveStmt))
+        args = f"({', '.join(p.name for p in node.params)})" if node.params else ""
+        return f"task {node.name}{args} {verb}: {n} move{'s' if n != 1 else ''}"
+    return f"{type(node).__name__} {verb}"
+
+
+def state_text(session, state) -> str:
+    """``:state``: where the tool is, how fast, what it feels; what is defined."""
+    defs = session.defs()
+    world = defs[("world",)].text.strip()
+    lines = [f"{world}" + (f"    t = {state.t:.2f} s" if state else "")]
+    if state is not None:
+        p, tw, w = state.pose, state.twist, state.wrench
+        lines.append(f"  tool pose    {pose_text(p)}")
+        lines.append(f"  tool twist   vx {_f(tw.vx)} mm/s, vy {_f(tw.vy)} mm/s, wz {_f(tw.wz, 4)} rad/s")
+        lines.append(f"  wrench       fx {_f(w.fx)} N, fy {_f(w.fy)} N, mz {_f(w.mz)} N*mm  (world axes)")
+    else:
+        lines.append("  (no world built yet)")
+    episode = session.episode()
+    lines.append(f"  since the start state: {len(episode)} execution{'s' if len(episode) != 1 else ''}"
+                 + (f" ({', '.join('[' + str(r.entry.number) + ']' for r in episode)})" if episode else ""))
+    robot = defs.get(("robot",))
+    lines.append(f"  robot        {'[' + str(robot.number) + '] robot { … }' if robot else 'default (the paper’s set-up)'}")
+    for kind in ("param", "frame", "task"):
+        names = [k[1] for k in defs if k[0] == kind]
+        if names:
+            lines.append(f"  {kind + 's':<12} {', '.join(names)}")
+    return "\n".join(lines)
+
+
+def plan_warnings(plan) -> list:
+    """Every warning of a TaskPlan (program-wide and per move)."""
+    out = list(getattr(plan, "warnings", []) or [])
+    seen = {id(w) for w in out}
+    for moves in (getattr(plan, "tasks", {}) or {}).values():
+        for m in moves:
+            for w in getattr(m, "warnings", []) or []:
+                if id(w) not in seen:
+                    seen.add(id(w))
+                    out.append(w)
+    return out
+
+
+_SETPOINT_UNIT = {("velocity", False): "mm/s", ("velocity", True): "rad/s",
+                  ("force", False): "N", ("force", True): "N*mm"}
+
+
+def _law_text(law) -> str:
+    if law is None:
+        return ""
+    if law.type == "state_feedback":
+        gains = ", ".join(f"{g:.4g}" for g in law.gains)
+        return f"state_feedback (gains {gains})"
+    parts = []
+    if law.type == "PI":
+        parts.append(f"kp = {law.kp:.4g}")
+    parts.append(f"ki = {law.ki:.4g} /s")
+    tag = "designed" if law.designed else "as written"
+    if law.speed != 1.0:
+        tag += f", speed {law.speed * 100:.0f} %"
+    return f"{law.type}({', '.join(parts)}) [{tag}]"
+
+
+def plan_text(rec) -> str:
+    """``:plan``: the last execution's moves as the compiler planned them."""
+    plan = rec.plan
+    out = []
+    robot = plan.robot
+    out.append(f"robot: position loop omega {robot.omega:g} rad/s, zeta {robot.zeta:g}; "
+               f"rate {robot.rate:g} Hz; compliance "
+               + ", ".join(f"{k} {v:g}" for k, v in robot.compliance.items()))
+    for i, m in enumerate(plan.sequence, 1):
+        file, line = _where(rec.combined, m.line)
+        f = m.frame
+        out.append(f"move {i} ({m.task}, {file}:{line}) in frame {f.name}: origin at {f.origin}, "
+                   f"orientation {f.orientation}")
+        for name, d in m.directions.items():
+            unit = _SETPOINT_UNIT.get((d.mode, d.rotational), "")
+            if d.mode == "track":
+                what = f"track on {d.source}"
+            else:
+                sp = "ramp" if d.setpoint_expr is not None else f"{d.setpoint:g} {unit}"
+                what = f"{d.mode} {sp}"
+            row = f"    {name:<3} {what:<24} {_law_text(d.law)}"
+            if d.K_vx is not None:
+                row += f"  K_vx {d.K_vx:.3g}"
+            if d.approach_speed is not None:
+                row += f"  approach {d.approach_speed:.3g}"
+            out.append(row.rstrip())
+            for key, value in (d.predictions or {}).items():
+                if key in ("K_vx", "approach_speed"):
+                    continue  # already on the direction's line
+                out.append(f"          {key}: {_value(value)}")
+        for key, value in (m.predictions or {}).items():
+            out.append(f"    predicted {key}: {_value(value)}")
+        for u in m.until:
+            _, uline = _where(rec.combined, u.line)
+            outcome = u.outcome + (f' "{u.message}"' if u.message else "")
+            out.append(f"    until {u.text} => {outcome}   (line {uline})")
+        for w in m.warnings:
+            out.append(f"    warning: {w.message}")
+    return "\n".join(out)
+
+
+def _value(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_value(v)}" for k, v in value.items())
+    return str(value)
+
+
+def help_text(commands) -> str:
+    """``:help``."""
+    rows = [f"  :{c.name + ' ' + c.args:<26} {c.help}" for c in commands]
+    return "\n".join([
+        "Type ctl_lang statements: definitions (world, robot, param, frame, task) are kept and may",
+        "be redefined; a move or run executes at once from where the last one left the tool.",
+        "A statement may span lines (the prompt shows ... until it is complete); a move with no",
+        "`until` waits for one more line — an empty line runs it as it is.",
+        "Tab completes; Ctrl-C stops a running move safely or clears the line; Ctrl-D leaves.",
+        "",
+        "Commands:",
+        *rows,
+    ])

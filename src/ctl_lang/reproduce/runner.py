@@ -1,0 +1,184 @@
+# runner.py - run the experiments (.ctl programs plus overrides) in parallel, deterministically
+"""Running experiments for ``ctl reproduce``.
+
+An experiment run is a :class:`Run`: one program of ``reproduce/experiments/`` and the ``-p``
+overrides it runs with (world parameters are params of the program, so they are overridden the
+same way). :func:`run_all` compiles and executes every run through the public pipeline —
+``compile_program`` then ``execute`` on the pymunk world — in a process pool over the
+machine's cores, and returns each run's trace as numpy columns in a :class:`RunData`.
+
+Runs are independent and seeded, so the same runs give the same numbers whatever the number of
+workers or the order in which they finish.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from importlib import resources
+from typing import Iterable, Optional
+
+import numpy as np
+
+__all__ = ["Run", "RunData", "run_all", "run_one", "experiment_path", "experiment_text",
+           "EXPERIMENTS"]
+
+EXPERIMENTS = "ctl_lang.reproduce.experiments"
+
+
+@dataclass(frozen=True)
+class Run:
+    """One simulation: a program of ``experiments/``, its ``-p`` overrides, task and seed.
+
+    ``task`` (None: the program's own ``run`` statements) picks one task of the program, as
+    ``ctl run --task`` does. ``cost`` is a rough relative wall time, used only to start the
+    long runs first.
+    """
+
+    key: str
+    program: str
+    overrides: tuple[tuple[str, str], ...] = ()
+    task: Optional[str] = None
+    seed: int = 0
+    cost: float = 1.0
+
+    def command_line(self) -> str:
+        """The equivalent ``ctl run`` command, for the report."""
+        parts = ["ctl run", self.program]
+        if self.task:
+            parts.append(f"--task {self.task}")
+        parts += [f"-p '{k}={v}'" for k, v in self.overrides]
+        return " ".join(parts)
+
+
+@dataclass
+class RunData:
+    """What one run left: the trace by column, the outcome, the plan JSON, world geometry.
+
+    ``error`` is set (and the trace empty) when the run could not be compiled or executed.
+    """
+
+    run: Run
+    trace: dict[str, np.ndarray] = field(default_factory=dict)
+    outcome: str = ""
+    message: str = ""
+    moves: list[dict] = field(default_factory=list)
+    plan: dict = field(default_factory=dict)
+    world: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+    error: Optional[str] = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+    def column(self, name: str) -> np.ndarray:
+        return self.trace[name]
+
+
+def experiment_path(program: str) -> str:
+    """Path of an experiment program shipped in the package."""
+    return str(resources.files(EXPERIMENTS).joinpath(program))
+
+
+def experiment_text(program: str) -> str:
+    return resources.files(EXPERIMENTS).joinpath(program).read_text(encoding="utf-8")
+
+
+def _columns(trace) -> dict[str, np.ndarray]:
+    """The executor's trace as a dict of float arrays (the numeric columns of DESIGN.md §7)."""
+    from ..runtime.trace import NUMERIC_COLUMNS
+
+    return {name: np.array(trace[name], dtype=float) for name in NUMERIC_COLUMNS}
+
+
+def _world_info(backend) -> dict:
+    """Geometry the analysis needs from the world (the contour's arcs), if it offers it."""
+    info = getattr(backend, "geometry", None)
+    if callable(info):
+        info = info()
+    return dict(info) if isinstance(info, dict) else {}
+
+
+def run_one(run: Run) -> RunData:
+    """Compile and execute one run in this process (the worker of :func:`run_all`)."""
+    from .. import compile_program, execute
+    from ..errors import CtlError
+
+    started = time.perf_counter()
+    data = RunData(run)
+    backend = None
+    try:
+        from ..backends.pymunk_world import PymunkBackend
+
+        text = experiment_text(run.program)
+        path = experiment_path(run.program)
+        if run.task is None:
+            plan = compile_program(text, path, dict(run.overrides))
+        else:  # the same front half as compile_program, for one task of the program
+            from ..check import check
+            from ..compiler import lower
+            from ..syntax import parse
+
+            plan = lower(check(parse(text, path), text, path), dict(run.overrides), run.task)
+        data.plan = plan.to_json()
+        backend = PymunkBackend()
+        result = execute(plan, backend, seed=run.seed, watchdog=0)
+        data.trace = _columns(result.trace)
+        data.outcome, data.message = result.outcome, result.message or ""
+        data.moves = [m.to_json() for m in result.moves]
+        data.world = _world_info(backend)
+    except CtlError as exc:
+        data.error = exc.render()
+    except Exception as exc:  # a run that breaks must not hide the other claims
+        data.error = f"{type(exc).__name__}: {exc}"
+    finally:
+        if backend is not None:
+            try:
+                backend.close()
+            except Exception:
+                pass
+    data.wall_time = time.perf_counter() - started
+    return data
+
+
+def default_workers() -> int:
+    """One worker per core the process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def run_all(runs: Iterable[Run], workers: Optional[int] = None) -> dict[str, RunData]:
+    """Run every distinct run (by key) and return their data by key.
+
+    With ``workers == 1`` (or a single run) everything runs in this process. Otherwise a
+    :class:`~concurrent.futures.ProcessPoolExecutor` of ``workers`` processes (default: the
+    cores available) takes the runs longest first; results are keyed, so the outcome does not
+    depend on which worker finishes first.
+    """
+    unique: dict[str, Run] = {}
+    for run in runs:
+        seen = unique.get(run.key)
+        if seen is not None and seen != run:
+            raise ValueError(f"two different runs share the key {run.key!r}")
+        unique[run.key] = run
+    ordered = sorted(unique.values(), key=lambda r: (-r.cost, r.key))
+    workers = default_workers() if workers is None else max(1, workers)
+    workers = min(workers, len(ordered)) if ordered else 1
+    if workers == 1:
+        return {r.key: run_one(r) for r in ordered}
+    # forkserver: a clean worker per process, no fork of a threaded parent
+    context = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        results = list(pool.map(run_one, ordered, chunksize=1))
+    return {d.run.key: d for d in results}
+
+
+def finite(value: float) -> bool:
+    return value is not None and not (isinstance(value, float) and math.isnan(value))

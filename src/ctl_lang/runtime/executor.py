@@ -1,0 +1,535 @@
+# executor.py - the tick loop: runs a TaskPlan's moves against a backend (DESIGN.md §5, paper Fig. 8)
+"""Execute a :class:`~ctl_lang.compiler.plan.TaskPlan` tick by tick.
+
+One tick of a move (the flowchart of part II, Fig. 8):
+
+1. ``read()`` the backend: time, tool pose and twist, wrench (world frame); supervision of the
+   reading (non-finite values, force / torque / velocity limits) → safe stop;
+2. place the task frame (origin at the tool or at a world point; orientation tracked, fixed to
+   the tool or fixed to the world) and express the wrench (about the frame origin) and the tool
+   twist (at the frame origin) in its axes;
+3. per direction: velocity → its setpoint; force → its law on ``F_d − F`` (laws.py); track →
+   estimator (tracking.py) + law, giving the frame's angular velocity;
+4. assemble the tool twist and the frame twist, apply the motion constraints (``constrain tool
+   | frame orientation fixed to world``) and add the feedforward velocity (task frame, or world
+   with ``in world``);
+5. send the tool twist (world frame, taken at the tool) to the backend — at once, or after
+   ``delay`` ticks when asked to model a computation delay — and integrate the frame;
+6. evaluate the move's ``until`` lines (``for`` timers; the first line in source order that
+   fires wins);
+7. append one trace row; ``step()`` the backend.
+
+Moves follow each other with no reset: the robot state, the task frame of a move that uses the
+same frame as the previous one, and the error history of a direction that stays
+force-controlled carry over (``RunResult.carry`` hands them to a later ``execute`` call).
+
+Outcomes: ``next`` starts the next move; ``done`` ends the task the move belongs to (its
+remaining moves, and those of tasks it runs, are skipped) and the program goes on after that
+``run``; ``fail`` ends the whole program (exit code 1). A fault ends it in a safe stop (exit 3,
+see :mod:`ctl_lang.runtime.supervise`).
+
+Frame orientation ``tracked`` starts aligned with the tool's orientation, unless the previous
+move ran in the same tracked frame: then it keeps where that move left it (so an approach and
+the contour move that follows share one frame).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, NamedTuple, Optional
+
+from ..backends.base import BackendOptions, Twist
+from ..errors import CtlRuntimeError, Diagnostic
+from ..expr import compile_expr
+from . import conditions as C
+from .laws import make_force_law, make_track_law
+from .supervise import BackendHang, Fault, Limits, Watchdog, default_watchdog, nonfinite_fields
+from .tracking import make_estimator
+from .trace import Trace, TraceWriter
+
+__all__ = ["execute", "RunResult", "MoveResult", "Carry", "EXIT_CODES"]
+
+EXIT_CODES = {"done": 0, "fail": 1, "stopped": 3}
+_DIRS = ("x", "y", "az")
+_ZERO = Twist(0.0, 0.0, 0.0)
+_nan = math.nan
+
+
+class MoveResult(NamedTuple):
+    """What one move did."""
+
+    index: int  # position in the run sequence
+    task: str  # task the move belongs to
+    line: int  # source line of the move
+    fired_line: Optional[int]  # line of the `until` that fired (None: none fired — stopped)
+    fired_index: Optional[int]  # index of that line within the move's `until`
+    fired_text: Optional[str]  # its condition as source text, e.g. "y force > 9 N for 0.2 s"
+    outcome: str  # next | done | fail | stopped
+    message: Optional[str]  # the fail message, or the cause of a stop
+    t_start: float  # backend time of the move's first tick, s
+    t_end: float  # backend time of its last tick, s
+    final: dict  # last reading: fx, fy, mz (task frame), x, y, az (tool pose, world)
+
+    def to_json(self) -> dict:
+        return {"task": self.task, "line": self.line, "fired_line": self.fired_line,
+                "fired": self.fired_text, "outcome": self.outcome, "message": self.message,
+                "t_start": self.t_start, "t_end": self.t_end, "final": dict(self.final)}
+
+
+@dataclass
+class Carry:
+    """State that carries from one move to the next (and from one ``execute`` to the next).
+
+    ``frame`` / ``frame_az``: the last move's frame name and its orientation when tracked;
+    ``laws``: per direction, the force law of the last move if it controlled that direction in
+    force (its error history continues); ``pending``: twists computed but not yet sent (delay).
+    """
+
+    frame: Optional[str] = None
+    frame_az: Optional[float] = None
+    laws: dict = field(default_factory=dict)
+    pending: list = field(default_factory=list)
+
+
+@dataclass
+class RunResult:
+    """The result of :func:`execute`.
+
+    ``outcome`` is ``done``, ``fail`` or ``stopped`` (safe stop); ``message`` says why for fail
+    and stopped; ``cause`` is the short kind of a stop (``force limit``, ``torque limit``,
+    ``velocity limit``, ``non-finite reading``, ``backend error``, ``backend hang``,
+    ``interrupted``, ``time limit``); ``moves`` lists every move that ran; ``trace`` holds the
+    columns (and ``trace.path`` the CSV written); ``carry`` continues a session.
+    """
+
+    outcome: str
+    message: str
+    moves: list[MoveResult]
+    trace: Trace
+    cause: Optional[str] = None
+    carry: Carry = field(default_factory=Carry)
+    wall_time: float = 0.0  # s of wall clock spent in the tick loop
+    sim_time: float = 0.0  # s of backend time covered
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_CODES[self.outcome]
+
+    @property
+    def trace_path(self) -> Optional[str]:
+        return self.trace.path
+
+    def to_json(self) -> dict:
+        """The documented ``ctl run --json`` form (DESIGN.md §7)."""
+        return {"outcome": self.outcome, "message": self.message,
+                "moves": [m.to_json() for m in self.moves], "trace": self.trace.path}
+
+
+class _Ended(Exception):
+    """Internal: the program ends (fail) — carries the message."""
+
+
+def execute(plan, backend, *, seed: int = 0, base_dir: Optional[str] = None,
+            trace_path: Optional[str] = None, reset: bool = True, carry: Optional[Carry] = None,
+            watchdog: Optional[float] = None, progress: Optional[Callable[[float, int], None]] = None,
+            max_time: Optional[float] = None, options: Optional[BackendOptions] = None,
+            delay: int = 0) -> RunResult:
+    """Run ``plan.sequence`` against ``backend``; returns a :class:`RunResult` (never raises for
+    a fault or Ctrl-C: those give outcome ``stopped``).
+
+    ``seed`` and ``base_dir`` go into the :class:`BackendOptions` of ``backend.reset`` (or give
+    ``options`` whole). ``reset=False`` starts from the backend as it is (the REPL): time goes on
+    from its clock; pass the previous result's ``carry`` to continue its frame and laws.
+    ``trace_path``: the CSV to stream the trace to (None: keep it in memory only).
+    ``watchdog``: seconds of wall clock a tick may take (default ``max(10 T, 0.5 s)``; 0: off).
+    ``progress(t, move_index)`` is called about every 0.1 s of wall clock. ``max_time``: stop
+    (outcome ``stopped``, cause ``time limit``) when a run goes beyond this much backend time.
+    ``delay``: ticks between a reading and the command computed from it (0: sent at once, as
+    a simulation allows; ``plan.robot.delay`` is what the compiler's stability check assumes —
+    pass it here to run with that computation delay).
+    """
+    if reset:
+        backend.reset(options or BackendOptions(robot=plan.robot, world=plan.world, seed=seed,
+                                                base_dir=base_dir))
+    if getattr(backend, "space", "planar") != "planar":
+        raise CtlRuntimeError(Diagnostic(f"the runtime drives planar backends; this one is "
+                                         f"{backend.space!r}", file=plan.source))
+    runner = _Runner(plan, backend, trace_path, carry or Carry(), watchdog, progress, max_time, delay)
+    return runner.run()
+
+
+class _Runner:
+    """One execution: the backend, the trace, the slots, and the move sequence."""
+
+    def __init__(self, plan, backend, trace_path, carry, watchdog, progress, max_time, delay):
+        self.plan = plan
+        self.backend = backend
+        self.period = float(getattr(backend, "period", 0.0) or plan.robot.period)
+        self.trace = TraceWriter(trace_path)
+        self.carry = carry
+        self.limits = Limits(plan.robot.limits)
+        self.delay = int(delay or 0)
+        self.watchdog = Watchdog(default_watchdog(self.period) if watchdog is None else watchdog)
+        self.progress = progress
+        self.max_time = max_time
+        self.S = [0.0] * C.N_SLOTS
+        self.moves: list[MoveResult] = []
+        self.last = None  # last reading: (t, x, y, az, fx, fy, mz) for `final`
+        self.t_first = None
+
+    # ---- the sequence ------------------------------------------------------------------------
+    def run(self) -> RunResult:
+        seq = self.plan.sequence
+        outcome, message, cause = "done", "", None
+        wall0 = time.perf_counter()
+        try:
+            with self.watchdog:
+                i = 0
+                while i < len(seq):
+                    result = self._run_move(i, seq[i])
+                    self.moves.append(result)
+                    if result.outcome == "fail":
+                        outcome = "fail"
+                        message = result.message or f"move at line {result.line} failed"
+                        break
+                    i = _invocation_end(seq, i) if result.outcome == "done" else i + 1
+                self.watchdog.beat = 0.0
+                self._command_zero()
+            if outcome == "done":
+                message = f"{len(self.moves)} move{'s' if len(self.moves) != 1 else ''} done"
+        except Fault as fault:
+            outcome, message, cause = "stopped", fault.message, fault.kind
+        except BackendHang as hang:
+            outcome, message, cause = "stopped", str(hang), "backend hang"
+        except KeyboardInterrupt:
+            outcome, message, cause = "stopped", "interrupted (Ctrl-C)", "interrupted"
+        if outcome == "stopped":
+            message = "safe stop: " + message
+            self._safe_stop(message)
+        trace = self.trace.finish()
+        sim = (self.last[0] - self.t_first) if self.last and self.t_first is not None else 0.0
+        return RunResult(outcome, message, self.moves, trace, cause, self.carry,
+                         wall_time=time.perf_counter() - wall0, sim_time=sim)
+
+    def _command_zero(self) -> None:
+        """End of the program: the robot stops where it is (the pending commands are dropped)."""
+        self.carry.pending = []
+        try:
+            self.backend.command(_ZERO)
+        except Exception as exc:
+            raise Fault("backend error", f"the backend failed in command(): {_describe(exc)}") from None
+
+    def _safe_stop(self, message: str) -> None:
+        """Command zero velocity even if the backend is broken; record the stopped move."""
+        self.carry.pending = []
+        wd = self.watchdog
+        try:
+            with Watchdog(wd.timeout) as guard:  # a hung backend must not hang the stop as well
+                guard.beat = time.perf_counter()
+                self.backend.command(_ZERO)
+                guard.beat = 0.0
+        except (Exception, BackendHang, KeyboardInterrupt):
+            pass
+        if self._current is not None:
+            index, move, t0 = self._current
+            self.moves.append(self._result(index, move, t0, None, "stopped", message))
+            self.trace.mark("stopped")
+            self._current = None
+
+    _current = None
+
+    def _result(self, index, move, t0, fired, outcome, message) -> MoveResult:
+        last = self.last or (t0, _nan, _nan, _nan, _nan, _nan, _nan)
+        final = {"fx": last[4], "fy": last[5], "mz": last[6], "x": last[1], "y": last[2],
+                 "az": last[3]}
+        line = move.until[fired] if fired is not None else None
+        return MoveResult(index, move.task, move.line, line.line if line else None, fired,
+                          line.text if line else None, outcome, message, t0, last[0], final)
+
+    # ---- one move ----------------------------------------------------------------------------
+    def _run_move(self, index: int, move) -> MoveResult:
+        backend, S, T, carry = self.backend, self.S, self.period, self.carry
+        read, command, step = backend.read, backend.command, backend.step
+        wd, lim, trace_append = self.watchdog, self.limits, self.trace.append
+        perf = time.perf_counter
+        cos, sin, hypot = math.cos, math.sin, math.hypot
+        dirs = move.directions
+        for d in _DIRS:
+            if d not in dirs:
+                raise CtlRuntimeError(Diagnostic(f"direction `{d}` is not specified in this move",
+                                                 move.line, move.col, self.plan.source))
+        until = C.UntilSet(move.until, S)
+        check = until.check
+        SP = [_nan, _nan, _nan]
+        self._laws = {}
+        outs = [self._direction(move, d, i, SP) for i, d in enumerate(_DIRS)]
+        out_x, out_y, out_az = outs
+        ff_task, ff_world = _feedforward(move)
+        frame = move.frame
+        origin_tool = frame.origin != "world"
+        ox0, oy0 = (frame.origin_point or (0.0, 0.0)) if not origin_tool else (0.0, 0.0)
+        orient = frame.orientation
+        constrain_tool = "tool" in move.constraints
+        constrain_frame = "frame" in move.constraints
+        fmax2, tmax, vmax2 = lim.force2, lim.torque, lim.velocity2
+        delay, pending = self.delay, carry.pending
+        mi, line = index, move.line
+        t_limit = math.inf if self.max_time is None else self.max_time
+        progress, next_progress = self.progress, perf() + 0.1
+        tracked = orient == "tracked"
+        # the frame of the first tick is decided at the first reading (it needs the tool pose)
+        tfaz = None
+        if tracked and carry.frame == frame.name and carry.frame_az is not None:
+            tfaz = carry.frame_az
+        if orient == "world":
+            tfaz = float(frame.angle or 0.0)
+        frozen_az = None
+        t0 = None
+        dist = dx = dy = 0.0
+        lox = loy = lpx = lpy = paz0 = 0.0
+        ticks = 0
+        while True:
+            wd.beat = perf()
+            try:
+                st = read()
+            except (Exception,) as exc:
+                raise Fault("backend error", f"the backend failed in read(): {_describe(exc)}") from None
+            t = st[0]
+            px, py, paz = st[1]
+            wvx, wvy, wwz = st[2]
+            wfx, wfy, wmz = st[3]
+            chk = t + px + py + paz + wvx + wvy + wwz + wfx + wfy + wmz
+            if chk - chk != 0.0:  # nan or inf somewhere in the reading
+                bad = nonfinite_fields((t, px, py, paz, wvx, wvy, wwz, wfx, wfy, wmz))
+                raise Fault("non-finite reading", f"non-finite reading from the backend: "
+                            f"{', '.join(bad)} at t = {t if math.isfinite(t) else self._t_guess():.3f} s")
+            if wfx * wfx + wfy * wfy > fmax2 or abs(wmz) > tmax or wvx * wvx + wvy * wvy > vmax2:
+                self.last = (t, px, py, paz, wfx, wfy, wmz)
+                if self._current is None:
+                    self._current = (index, move, t)
+                raise lim.explain(wfx, wfy, wmz, wvx, wvy)
+            if t0 is None:  # first tick of the move
+                t0 = t
+                if self.t_first is None:
+                    self.t_first = t
+                self._current = (index, move, t0)
+                if tfaz is None:
+                    tfaz = paz
+                if constrain_frame:
+                    frozen_az = tfaz
+                lpx, lpy, paz0 = px, py, paz
+                lox, loy = (px, py) if origin_tool else (ox0, oy0)
+            if t > t_limit:
+                self.last = (t, px, py, paz, wfx, wfy, wmz)
+                raise Fault("time limit", f"the run went beyond its time limit of {t_limit:g} s")
+            # 2. the task frame and the measurements in it
+            if orient == "tool" and frozen_az is None:
+                tfaz = paz
+            c = cos(tfaz)
+            s = sin(tfaz)
+            if origin_tool:
+                ox, oy, rx, ry = px, py, 0.0, 0.0
+            else:
+                ox, oy = ox0, oy0
+                rx, ry = px - ox, py - oy
+            fx = c * wfx + s * wfy
+            fy = c * wfy - s * wfx
+            mz = wmz + rx * wfy - ry * wfx  # moment about the frame origin
+            vox = wvx + wwz * ry  # the tool's velocity carried to the frame origin
+            voy = wvy - wwz * rx
+            mvx = c * vox + s * voy
+            mvy = c * voy - s * vox
+            ddx, ddy = px - lpx, py - lpy
+            dx += c * ddx + s * ddy
+            dy += c * ddy - s * ddx
+            dist += hypot(ox - lox, oy - loy)
+            lpx, lpy, lox, loy = px, py, ox, oy
+            tm = round(t - t0, 9)  # so that `time >= 1 s` fires on the tick at 1 s, float noise aside
+            S[0:14] = (tm, dist, fx, fy, mz, mvx, mvy, wwz, px, py, paz, dx, dy, paz - paz0)
+            # 3. the directions
+            ux = out_x(tm)
+            uy = out_y(tm)
+            uw = out_az(tm)
+            # 4. assemble, constrain, feed forward
+            if ff_task is not None:
+                ux += ff_task[0](tm, None)
+                uy += ff_task[1](tm, None)
+                uw += ff_task[2](tm, None)
+            tool_w = 0.0 if constrain_tool else uw
+            wx = c * ux - s * uy
+            wy = s * ux + c * uy
+            if not origin_tool:  # the tool point of a twist taken at the frame origin
+                wx -= tool_w * ry
+                wy += tool_w * rx
+            frame_w = uw
+            if ff_world is not None:
+                wx += ff_world[0](tm, None)
+                wy += ff_world[1](tm, None)
+                fw = ff_world[2](tm, None)
+                tool_w += fw
+                frame_w += fw
+                ux, uy = c * wx + s * wy, c * wy - s * wx
+            # 5. command, integrate the frame
+            twist = Twist(wx, wy, tool_w)
+            if delay:
+                pending.append(twist)
+                twist = pending.pop(0) if len(pending) > delay else _ZERO
+            try:
+                command(twist)
+            except Exception as exc:
+                raise Fault("backend error", f"the backend failed in command(): {_describe(exc)}") from None
+            row_az = tfaz
+            if tracked and frozen_az is None:
+                tfaz += frame_w * T
+            # 6. until, 7. trace
+            fired = check()
+            cmd = st[4]
+            trace_append((t, mi, line, px, py, paz, ox, oy, row_az, fx, fy, mz, ux, uy, tool_w,
+                          mvx, mvy, wwz, SP[0], SP[1], SP[2], S[14], dist, cmd[0], cmd[1], cmd[2]))
+            self.last = (t, px, py, paz, fx, fy, mz)
+            if fired >= 0:
+                break
+            try:
+                step()
+            except Exception as exc:
+                raise Fault("backend error", f"the backend failed in step(): {_describe(exc)}") from None
+            if wd.fired:  # the non-preemptive watchdog (no signal possible here)
+                raise BackendHang(f"the backend did not answer within {wd.timeout:g} s")
+            ticks += 1
+            if progress is not None and not ticks & 63 and perf() > next_progress:
+                next_progress = perf() + 0.1
+                progress(t, mi)
+        # the move ended at this tick
+        wd.beat = 0.0
+        u = move.until[fired]
+        outcome = u.outcome
+        message = u.message if outcome == "fail" else None
+        self.trace.mark(f"{outcome}@{u.line}")
+        carry.frame = frame.name
+        carry.frame_az = tfaz if tracked else None
+        carry.laws = {d: law for d, law in self._laws.items()}
+        self._current = None
+        result = self._result(index, move, t0, fired, outcome, message)
+        try:
+            step()  # the last command runs for its period, as every other
+        except Exception as exc:
+            raise Fault("backend error", f"the backend failed in step(): {_describe(exc)}") from None
+        return result
+
+    def _t_guess(self) -> float:
+        return self.last[0] if self.last else 0.0
+
+    _laws: dict = {}
+
+    def _direction(self, move, d: str, i: int, SP: list):
+        """The closure ``out(tm) -> velocity`` of direction ``d`` (writing its setpoint to SP[i])."""
+        plan = move.directions[d]
+        S, T = self.S, self.period
+        setpoint = _setpoint(plan)
+        if plan.mode == "velocity":
+            if isinstance(setpoint, float):
+                SP[i] = setpoint
+                v = setpoint
+                return lambda tm: v
+            f = setpoint
+
+            def velocity(tm):
+                SP[i] = value = f(tm, None)
+                return value
+            return velocity
+        if plan.mode == "force":
+            law = make_force_law(plan.law, plan.compliance, T)
+            slot = C.SLOT_FORCE[d]
+            previous = self.carry.laws.get(d)
+            law.carry_from(previous, 0.0, S[slot])
+            self._laws[d] = law
+            update = law.update
+            if isinstance(setpoint, float):
+                SP[i] = fd = setpoint
+                return lambda tm: update(fd - S[slot], S[slot])
+            f = setpoint
+
+            def force(tm):
+                SP[i] = fd = f(tm, None)
+                F = S[slot]
+                return update(fd - F, F)
+            return force
+        if plan.mode == "track":
+            if d != "az":
+                raise CtlRuntimeError(Diagnostic(
+                    f"tracking is implemented for the rotation `az` only, not `{d}`",
+                    move.line, move.col, self.plan.source))
+            modes = {k: p.mode for k, p in move.directions.items()}
+            values = {k: _representative(p) for k, p in move.directions.items()}
+            estimator = make_estimator(plan.source or "velocity", modes, values)
+            estimate = estimator.estimate
+            tlaw = make_track_law(plan.law, T)
+            update = tlaw.update
+
+            def track(tm):
+                theta = estimate(S[2], S[3], S[5], S[6])
+                S[14] = theta
+                return update(theta, 0.0)
+            return track
+        raise CtlRuntimeError(Diagnostic(f"unknown mode {plan.mode!r} for `{d}`", move.line,
+                                         move.col, self.plan.source))
+
+
+def _setpoint(plan):
+    """A float for a constant setpoint, or a compiled closure ``f(t, m)`` for a varying one."""
+    if plan.setpoint_expr is not None:
+        return compile_expr(plan.setpoint_expr)
+    return float(plan.setpoint or 0.0)
+
+
+def _representative(plan) -> float:
+    """A setpoint value that stands for the move (its sign and size orient tracking)."""
+    if plan.setpoint_expr is not None:
+        f = compile_expr(plan.setpoint_expr)
+        return float(f(1e9, None))  # where a ramp ends
+    return float(plan.setpoint or 0.0)
+
+
+def _feedforward(move):
+    """Per-direction feedforward closures (task frame, world frame); None when there is none."""
+    if not move.feedforward:
+        return None, None
+    zero = lambda tm, m: 0.0  # noqa: E731
+    task, world = [zero, zero, zero], [zero, zero, zero]
+    has_task = has_world = False
+    for ff in move.feedforward:
+        f = compile_expr(ff.value)
+        target = world if ff.in_world else task
+        k = _DIRS.index(ff.direction)
+        previous = target[k]
+        target[k] = f if previous is zero else (lambda tm, m, a=previous, b=f: a(tm, m) + b(tm, m))
+        has_world |= ff.in_world
+        has_task |= not ff.in_world
+    return (task if has_task else None), (world if has_world else None)
+
+
+def _invocation_end(seq, i: int) -> int:
+    """Index of the first move after the task invocation that move ``i`` belongs to.
+
+    When the compiler tags moves with the invocation they come from (``MovePlan.invocation``,
+    a tuple path of run indices), that is used; otherwise consecutive moves of the same task
+    with increasing source lines are taken as one invocation.
+    """
+    move = seq[i]
+    path = getattr(move, "invocation", None)
+    if path is not None:
+        j = i + 1
+        while j < len(seq) and tuple(getattr(seq[j], "invocation", ()))[:len(path)] == tuple(path):
+            j += 1
+        return j
+    j = i + 1
+    while j < len(seq) and seq[j].task == move.task and seq[j].line > seq[j - 1].line:
+        j += 1
+    return j
+
+
+def _describe(exc: BaseException) -> str:
+    text = str(exc)
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__

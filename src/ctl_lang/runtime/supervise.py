@@ -1,0 +1,155 @@
+# supervise.py - supervision of a run: limits, non-finite readings, backend faults, watchdog, safe stop
+"""What stops a run safely, and how.
+
+Every fault below ends the run in a **safe stop**: zero velocity is commanded (tried even when
+the backend is broken, under the watchdog so a hung backend cannot hang the stop too), the trace
+is kept and flushed, and the result says why (outcome ``stopped``, exit code 3):
+
+* a supervision limit of the ``robot`` block exceeded by a *reading*: ``limit force`` (norm of
+  the measured translational force), ``limit torque`` (|mz|), ``limit velocity`` (norm of the
+  measured translational tool speed);
+* a non-finite number (nan, inf) anywhere in a reading;
+* the backend raising an exception in ``read``, ``command`` or ``step``;
+* the backend not answering: a control tick (its ``read``, ``command`` and ``step``) taking more
+  than the watchdog time of wall clock (default ``max(10 periods, 0.5 s)``; a simulation runs far
+  faster than real time, so only a hung backend gets near it);
+* Ctrl-C (``KeyboardInterrupt`` inside the tick loop).
+
+The watchdog is a daemon thread that looks at the time the current tick began (one float the
+tick loop writes). When a tick overruns and the executor runs in the main thread, the thread
+sends ``SIGUSR1`` to the main thread; the handler installed for the run raises :class:`BackendHang`
+in the main thread, interrupting a backend stuck in Python code or in a blocking system call.
+Elsewhere (executor in another thread, or no ``SIGUSR1`` on the platform) the overrun is noticed
+as soon as the call returns.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import threading
+import time
+from typing import Optional
+
+__all__ = ["Fault", "BackendHang", "Limits", "Watchdog", "nonfinite_fields", "default_watchdog"]
+
+
+class Fault(Exception):
+    """A reason for a safe stop found by the executor: ``kind`` (short) and ``message`` (for people)."""
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind, self.message = kind, message
+
+
+class BackendHang(BaseException):
+    """Raised in the main thread by the watchdog: a backend call did not return in time.
+
+    A BaseException, like KeyboardInterrupt, so that a backend's own ``except Exception``
+    cannot swallow it.
+    """
+
+
+class Limits:
+    """Supervision limits from ``RobotPlan.limits`` as squared thresholds (inf = no limit)."""
+
+    __slots__ = ("force", "torque", "velocity", "force2", "velocity2")
+
+    def __init__(self, limits: dict) -> None:
+        limits = limits or {}
+        self.force = _limit(limits.get("force"))
+        self.torque = _limit(limits.get("torque"))
+        self.velocity = _limit(limits.get("velocity"))
+        self.force2 = self.force * self.force
+        self.velocity2 = self.velocity * self.velocity
+
+    def explain(self, fx: float, fy: float, mz: float, vx: float, vy: float) -> Optional[Fault]:
+        """The fault for a reading that exceeds a limit, or None (called only when one did)."""
+        f = math.hypot(fx, fy)
+        if f > self.force:
+            return Fault("force limit", f"force limit exceeded: |F| = {f:.1f} N > {self.force:g} N")
+        if abs(mz) > self.torque:
+            return Fault("torque limit",
+                         f"torque limit exceeded: |mz| = {abs(mz):.1f} N*mm > {self.torque:g} N*mm")
+        v = math.hypot(vx, vy)
+        if v > self.velocity:
+            return Fault("velocity limit",
+                         f"velocity limit exceeded: |v| = {v:.1f} mm/s > {self.velocity:g} mm/s")
+        return None
+
+
+def _limit(value) -> float:
+    return math.inf if value is None or value <= 0 else float(value)
+
+
+_STATE_FIELDS = ("t", "pose.x", "pose.y", "pose.az", "twist.vx", "twist.vy", "twist.wz",
+                 "wrench.fx", "wrench.fy", "wrench.mz")
+
+
+def nonfinite_fields(values: tuple) -> list[str]:
+    """Names of the non-finite fields of a reading given as (t, x, y, az, vx, vy, wz, fx, fy, mz)."""
+    return [name for name, v in zip(_STATE_FIELDS, values) if not math.isfinite(v)]
+
+
+def default_watchdog(period: float) -> float:
+    """The default watchdog time: 10 control periods of wall clock, but at least 0.5 s."""
+    return max(10.0 * period, 0.5)
+
+
+class Watchdog:
+    """Detects a control tick that takes longer than ``timeout`` seconds of wall clock.
+
+    The tick loop writes ``beat = time.perf_counter()`` when a tick begins and ``beat = 0.0``
+    when it leaves the loop; ``fired`` tells that the watchdog went off. Use as a context
+    manager around the run.
+    """
+
+    def __init__(self, timeout: float) -> None:
+        self.timeout = float(timeout)
+        self.beat = 0.0
+        self.fired = False
+        self._stop = threading.Event()
+        self._thread: Optional[threading.Thread] = None
+        self._previous = None
+        self._can_signal = False
+
+    def __enter__(self) -> "Watchdog":
+        if self.timeout <= 0 or not math.isfinite(self.timeout):
+            return self
+        if threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGUSR1"):
+            try:
+                self._previous = signal.signal(signal.SIGUSR1, self._on_signal)
+                self._can_signal = True
+            except (ValueError, OSError):
+                self._can_signal = False
+        self._thread = threading.Thread(target=self._watch, name="ctl-watchdog", daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.beat = 0.0
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+        if self._can_signal:
+            signal.signal(signal.SIGUSR1, self._previous or signal.SIG_DFL)
+            self._can_signal = False
+
+    def overran(self) -> bool:
+        """True when the tick in progress has taken too long (the non-preemptive check)."""
+        beat = self.beat
+        return self.fired or (beat > 0.0 and time.perf_counter() - beat > self.timeout)
+
+    def _on_signal(self, signum, frame) -> None:
+        if self.fired and self.beat > 0.0:
+            raise BackendHang(f"the backend did not answer within {self.timeout:g} s")
+
+    def _watch(self) -> None:
+        poll = min(max(self.timeout / 4.0, 0.005), 0.25)
+        while not self._stop.wait(poll):
+            beat = self.beat
+            if beat > 0.0 and not self.fired and time.perf_counter() - beat > self.timeout:
+                self.fired = True
+                if self._can_signal:
+                    # to the main thread itself, so that a blocking system call there gets EINTR
+                    signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)

@@ -1,0 +1,308 @@
+# fmt.py - the canonical source form of a program (`ctl fmt`), comments kept
+"""Print a program in canonical ctl_lang style.
+
+The style:
+
+* 4 spaces of indentation per block; one statement or block item per line; ``{`` ends the
+  line that opens a block and ``}`` stands on a line of its own (``} until …`` continues a move);
+  an empty block is written ``{}``.
+* One blank line between top-level statements (consecutive ``param`` lines, and consecutive
+  ``run`` lines, stay together) and between the moves and runs of a task; no other blank lines,
+  except that a blank line written after a top-level comment is kept.
+* Within a move the direction labels are padded so that the kinds line up (``x:  velocity``,
+  ``az: track``); within an ``until { … }`` block the ``=>`` arrows line up, one line each.
+  A one-line ``until`` leaves out ``=> next`` (it is the default).
+* Lists inside a line are separated by ``, `` (world parameters, position loop, per-direction
+  compliance, gains, task parameters and run arguments); operators have a space on each side;
+  expressions keep the numbers as written and the fewest parentheses (see ``printer.py``).
+* Comments are kept when the source text is given: a comment on a line of its own stays on a
+  line of its own before the code that followed it, indented like that code; a comment after
+  code stays at the end of the line that its code is printed on (two spaces before ``#``).
+
+``parse(format_program(p)) == p`` (positions aside) and formatting is idempotent; both are
+property-tested.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import NamedTuple, Optional
+
+from . import ast
+from .printer import cond_text, expr_text
+
+__all__ = ["format_program", "format_source", "comments_of", "INDENT"]
+
+INDENT = "    "
+
+
+class _Line(NamedTuple):
+    """One output line: indentation level, text, and the source line it came from."""
+
+    level: int
+    text: str
+    anchor: Optional[int]  # None for a blank separator line
+
+
+class Comment(NamedTuple):
+    """A comment of the source: its line, its text (with ``#``) and whether code precedes it."""
+
+    line: int
+    text: str
+    trailing: bool
+
+
+_COMMENT_OR_STRING = re.compile(r'"[^"\n]*"?|#[^\n]*')
+
+
+def comments_of(text: str) -> list[Comment]:
+    """Every ``#`` comment of ``text`` (a ``#`` inside a string is not one)."""
+    out = []
+    for number, line in enumerate(text.splitlines(), 1):
+        if "#" not in line:
+            continue
+        for m in _COMMENT_OR_STRING.finditer(line):
+            if m.group().startswith("#"):
+                out.append(Comment(number, m.group().rstrip(), bool(line[: m.start()].strip())))
+                break
+    return out
+
+
+# ---- statements to lines -----------------------------------------------------------------------
+
+def _kwargs(items) -> str:
+    return ", ".join(f"{k.name} = {expr_text(k.value)}" for k in items)
+
+
+def _block(level: int, head: str, node: ast.Node, body: list[_Line], tail: str = "}") -> list[_Line]:
+    if not body:
+        return [_Line(level, f"{head} {{}}" + (tail[1:] if tail != "}" else ""), node.span.line)]
+    return [_Line(level, f"{head} {{", node.span.line), *body, _Line(level, tail, node.span.end_line)]
+
+
+def _world(s: ast.WorldStmt, level: int) -> list[_Line]:
+    target = s.name if s.path is None else f'"{s.path}"'
+    text = f"world {target}"
+    if s.params:
+        text += f" {{ {_kwargs(s.params)} }}"
+    return [_Line(level, text, s.span.line)]
+
+
+def _robot_item(item) -> str:
+    if isinstance(item, ast.PositionLoop):
+        return f"position_loop {_kwargs(item.params)}"
+    if isinstance(item, ast.Compliance):
+        if item.value is not None:
+            return f"compliance {expr_text(item.value)}"
+        inner = ", ".join(f"{d.direction}: {expr_text(d.value)}" for d in item.per_direction)
+        return f"compliance {{ {inner} }}"
+    if isinstance(item, ast.Setting):
+        return f"{item.key} {expr_text(item.value)}"
+    if isinstance(item, ast.Limit):
+        return f"limit {item.kind} {expr_text(item.value)}"
+    raise TypeError(f"not a robot item: {type(item).__name__}")
+
+
+def _robot(s: ast.RobotStmt, level: int) -> list[_Line]:
+    body = [_Line(level + 1, _robot_item(i), i.span.line) for i in s.items]
+    return _block(level, "robot", s, body)
+
+
+def _param(s: ast.ParamStmt, level: int) -> list[_Line]:
+    return [_Line(level, f"param {s.name} = {expr_text(s.value)}", s.span.line)]
+
+
+def _frame_item(item) -> str:
+    if isinstance(item, ast.OriginTool):
+        return "origin at tool"
+    if isinstance(item, ast.OriginWorld):
+        return f"origin at world ({expr_text(item.x)}, {expr_text(item.y)})"
+    if isinstance(item, ast.Orientation):
+        if item.kind == "tracked":
+            return "orientation tracked"
+        if item.kind == "tool":
+            return "orientation fixed to tool"
+        return "orientation fixed to world" + (f" {expr_text(item.angle)}" if item.angle is not None else "")
+    if isinstance(item, ast.Constraint):
+        return f"constrain {item.subject} orientation fixed to world"
+    if isinstance(item, ast.Feedforward):
+        return f"feedforward {item.direction} {expr_text(item.value)}" + (" in world" if item.in_world else "")
+    raise TypeError(f"not a frame item: {type(item).__name__}")
+
+
+def _frame(s: ast.FrameStmt, level: int) -> list[_Line]:
+    body = [_Line(level + 1, _frame_item(i), i.span.line) for i in s.items]
+    return _block(level, f"frame {s.name}", s, body)
+
+
+def _law(law: Optional[ast.Law]) -> str:
+    if law is None:
+        return ""
+    return f" using {law.name}" + (f"({_kwargs(law.args)})" if law.args else "")
+
+
+def _outcome(o: ast.Outcome) -> str:
+    if o.kind == "fail" and o.message is not None:
+        return f'fail "{o.message}"'
+    return o.kind
+
+
+def _until_line(line: ast.UntilLine) -> str:
+    text = cond_text(line.cond)
+    if line.duration is not None:
+        text += f" for {expr_text(line.duration)}"
+    return text
+
+
+def _move(s: ast.MoveStmt, level: int) -> list[_Line]:
+    directions = [i for i in s.items if isinstance(i, (ast.VelocityDir, ast.ForceDir, ast.TrackDir))]
+    width = max((len(d.direction) + 1 for d in directions), default=0)
+    body = []
+    for item in s.items:
+        if isinstance(item, (ast.VelocityDir, ast.ForceDir, ast.TrackDir)):
+            label = f"{item.direction}:".ljust(width)
+            if isinstance(item, ast.VelocityDir):
+                rest = f"velocity {expr_text(item.value)}"
+            elif isinstance(item, ast.ForceDir):
+                rest = f"force {expr_text(item.value)}{_law(item.law)}"
+            else:
+                rest = f"track on {item.source}{_law(item.law)}"
+            text = f"{label} {rest}"
+        else:
+            text = _frame_item(item)
+        body.append(_Line(level + 1, text, item.span.line))
+    head = f"move compliantly in {s.frame}"
+    u = s.until
+    if u is None:
+        return _block(level, head, s, body)
+    if not u.block:
+        line = u.lines[0]
+        tail = f"until {_until_line(line)}"
+        if line.outcome.kind != "next":
+            tail += f" => {_outcome(line.outcome)}"
+        if not body:
+            return [_Line(level, f"{head} {{}} {tail}", s.span.line)]
+        return [_Line(level, f"{head} {{", s.span.line), *body, _Line(level, f"}} {tail}", u.span.line)]
+    opening = [_Line(level, f"{head} {{", s.span.line), *body] if body else []
+    conds = [_until_line(line) for line in u.lines]
+    arrow = max((len(c) for c in conds), default=0)
+    lines = [_Line(level + 1, f"{c.ljust(arrow)} => {_outcome(line.outcome)}", line.span.line)
+             for c, line in zip(conds, u.lines)]
+    if not body:
+        first = f"{head} {{}} until {{" if lines else f"{head} {{}} until {{}}"
+        out = [_Line(level, first, s.span.line)]
+    else:
+        out = opening + [_Line(level, "} until {" if lines else "} until {}", u.span.line)]
+    if lines:
+        out += lines + [_Line(level, "}", u.span.end_line)]
+    return out
+
+
+def _run(s: ast.RunStmt, level: int) -> list[_Line]:
+    text = f"run {s.task}"
+    if s.args:
+        text += "(" + ", ".join((f"{a.name} = " if a.name else "") + expr_text(a.value) for a in s.args) + ")"
+    return [_Line(level, text, s.span.line)]
+
+
+def _task(s: ast.TaskStmt, level: int) -> list[_Line]:
+    head = f"task {s.name}"
+    if s.params:
+        head += "(" + ", ".join(p.name + (f" = {expr_text(p.default)}" if p.default is not None else "")
+                                for p in s.params) + ")"
+    body: list[_Line] = []
+    for i, item in enumerate(s.body):
+        if i:
+            body.append(_Line(0, "", None))
+        body += _statement(item, level + 1)
+    return _block(level, head, s, body)
+
+
+_GROUPED = (ast.ParamStmt, ast.RunStmt)
+
+_PRINTERS = {
+    ast.WorldStmt: _world, ast.RobotStmt: _robot, ast.ParamStmt: _param, ast.FrameStmt: _frame,
+    ast.TaskStmt: _task, ast.RunStmt: _run, ast.MoveStmt: _move,
+}
+
+
+def _statement(s, level: int) -> list[_Line]:
+    printer = _PRINTERS.get(type(s))
+    if printer is None:
+        raise TypeError(f"the formatter has no rule for {type(s).__name__}")
+    return printer(s, level)
+
+
+# ---- putting lines and comments together -------------------------------------------------------
+
+def format_program(program: ast.Program, source: str | None = None) -> str:
+    """Canonical source of ``program``; with ``source`` (the text it was parsed from), its
+    comments are kept."""
+    lines: list[_Line] = []
+    previous = None
+    for stmt in program.statements:
+        if previous is not None and not (type(stmt) is type(previous) and type(stmt) in _GROUPED):
+            lines.append(_Line(0, "", None))
+        lines += _statement(stmt, 0)
+        previous = stmt
+    comments = comments_of(source) if source else []
+    if comments:
+        lines = _with_comments(lines, comments, source.splitlines())
+    out = [(INDENT * l.level + l.text).rstrip() if l.text else "" for l in lines]
+    return "\n".join(out) + "\n" if out else ""
+
+
+def format_source(text: str, path: str = "<input>") -> str:
+    """Parse ``text`` and print it canonically, comments kept (raises CtlSyntaxError)."""
+    from ..errors import CtlSyntaxError
+    from .parser import parse, too_deep
+    program = parse(text, path)
+    try:
+        return format_program(program, text)
+    except RecursionError:
+        raise CtlSyntaxError(too_deep(path), text) from None
+
+
+def _with_comments(lines: list[_Line], comments: list[Comment], source_lines: list[str]) -> list[_Line]:
+    code = [i for i, l in enumerate(lines) if l.anchor is not None]
+    trailing: dict[int, list[str]] = {}
+    own = [c for c in comments if not c.trailing]
+    for c in comments:
+        if c.trailing:
+            target = code[0]
+            for i in code:
+                if lines[i].anchor <= c.line:
+                    target = i
+            trailing.setdefault(target, []).append(c.text)
+    out: list[_Line] = []
+    k = 0
+    for i, line in enumerate(lines):
+        if line.anchor is not None:
+            level = line.level + (1 if line.text.startswith("}") else 0)
+            while k < len(own) and own[k].line < line.anchor:
+                out.append(_Line(level, own[k].text, own[k].line))
+                if level == 0 and _blank_after(source_lines, own[k].line) and not (
+                        k + 1 < len(own) and own[k + 1].line == own[k].line + 1):
+                    out.append(_Line(0, "", None))
+                k += 1
+        if i in trailing:
+            line = line._replace(text=line.text + "  " + "  ".join(trailing[i]))
+        out.append(line)
+    while k < len(own):
+        if out and out[-1].text:
+            out.append(_Line(0, "", None))
+        out.append(_Line(0, own[k].text, own[k].line))
+        k += 1
+    # a comment put between a separator and its statement must not leave two blank lines
+    cleaned: list[_Line] = []
+    for line in out:
+        if line.anchor is None and (not cleaned or cleaned[-1].anchor is None):
+            continue
+        cleaned.append(line)
+    while cleaned and cleaned[-1].anchor is None:
+        cleaned.pop()
+    return cleaned
+
+
+def _blank_after(source_lines: list[str], line: int) -> bool:
+    return line < len(source_lines) and not source_lines[line].strip()

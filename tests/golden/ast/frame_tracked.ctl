@@ -1,0 +1,4 @@
+frame contact {
+    origin at tool
+    orientation tracked
+}

@@ -1,0 +1,1 @@
+robot { compliance 0.32 mm/N }

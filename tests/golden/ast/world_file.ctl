@@ -1,0 +1,1 @@
+world "worlds/my_plate.toml" { friction = 0.2 }

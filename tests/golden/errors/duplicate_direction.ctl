@@ -1,0 +1,7 @@
+frame f { origin at tool  orientation fixed to tool }
+move compliantly in f {
+    x: velocity 1 mm/s
+    y: force 1 N
+    x: force 2 N
+    az: velocity 0 rad/s
+} until time > 1 s

@@ -1,0 +1,2 @@
+param speed = 10 mm/s
+param speed = 20 mm/s

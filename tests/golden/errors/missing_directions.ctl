@@ -1,0 +1,2 @@
+frame f { origin at tool  orientation fixed to tool }
+move compliantly in f { y: force 1 N } until time > 1 s

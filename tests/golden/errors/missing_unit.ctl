@@ -1,0 +1,6 @@
+frame f { origin at tool  orientation fixed to tool }
+move compliantly in f {
+    x: velocity 0 mm/s
+    y: force 10
+    az: velocity 0 rad/s
+} until y force > 5 for 0.1 s

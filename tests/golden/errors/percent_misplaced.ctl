@@ -1,0 +1,1 @@
+param press = 50 %

@@ -1,0 +1,3 @@
+task a { run b }
+task b { run a }
+task c { run c }

@@ -1,0 +1,2 @@
+frame f { origin at tool  orientation fixed to tool }
+move compliant in f { x: velocity 0 mm/s y: force 1 N az: velocity 0 rad/s }

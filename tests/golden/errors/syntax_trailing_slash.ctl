@@ -1,0 +1,1 @@
+robot { rate 50 Hz/ }

@@ -1,0 +1,4 @@
+frame f {
+    origin at tool
+
+robot { rate 50 Hz }

@@ -1,0 +1,6 @@
+frame f { origin at tool  orientation fixed to tool }
+move compliantly in f {
+    x: velocity 0 mms
+    y: force 10 N
+    az: velocity 0 rad/s
+}

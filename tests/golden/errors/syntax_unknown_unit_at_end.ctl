@@ -1,0 +1,1 @@
+param speed = 10 mms

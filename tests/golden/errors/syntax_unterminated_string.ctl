@@ -1,0 +1,4 @@
+frame f { origin at tool  orientation fixed to tool }
+move compliantly in f { x: velocity 0 mm/s y: force 1 N az: velocity 0 rad/s } until {
+    time > 2 s => fail "timeout
+}

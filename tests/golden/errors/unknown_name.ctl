@@ -1,0 +1,3 @@
+param speed = 10 mm/s
+frame f { origin at tool  orientation fixed to tool }
+move compliantly in f { x: velocity sped y: force 1 N az: velocity 0 rad/s } until time > 1 s

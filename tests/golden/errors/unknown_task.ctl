@@ -1,0 +1,2 @@
+task follow {}
+run folow

@@ -1,0 +1,188 @@
+# test_properties.py - hypothesis: fmt round trips of generated programs; mutated programs fail cleanly
+"""Property tests of the front end.
+
+Programs are generated as syntax trees (every construct of the grammar), printed by the
+formatter, and must parse back to the same tree; re-laid-out with random whitespace and
+comments they must still parse to it, and formatting must be idempotent. Mutated programs
+(tokens deleted, doubled, swapped or replaced, stray bytes, truncation) may be rejected, but only
+with a CtlError that renders — never with another exception.
+"""
+
+import re
+from pathlib import Path
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ctl_lang.check import check
+from ctl_lang.errors import CtlError
+from ctl_lang.syntax import ast, is_complete, parse
+from ctl_lang.syntax.fmt import format_program, format_source
+
+FAST = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+NAMES = ["a", "b", "speed", "press", "v", "f", "gain_1", "depth_mm", "k"]
+DIRS = ["x", "y", "az", "z", "ax", "ay"]
+UNITS = [None, "mm", "mm/s", "N", "N*mm", "s", "ms", "rad", "rad/s", "deg", "/s", "Hz", "mm/N",
+         "rad/(N*mm)", "%", "kN", "mm/(s*N)"]
+NUMBERS = st.one_of(st.integers(0, 2000).map(str),
+                    st.builds(lambda a, b: f"{a}.{b}", st.integers(0, 99), st.integers(0, 99)),
+                    st.sampled_from([".5", "1e-3", "2.5E2", "0.0001", "10."]))
+WORDS = st.text(alphabet="abcdefghij klm#:{}()=>,.-", max_size=12)
+
+quantity = st.builds(lambda n, u: ast.Quantity(float(n), u, n), NUMBERS, st.sampled_from(UNITS))
+name = st.builds(ast.Name, st.sampled_from(NAMES))
+
+
+def _extend(children):
+    return st.one_of(
+        st.builds(ast.BinOp, st.sampled_from(["+", "-", "*", "/"]), children, children),
+        st.builds(ast.Neg, children),
+        st.builds(lambda f, xs: ast.Call(f, tuple(xs)), st.sampled_from(["min", "max"]),
+                  st.lists(children, min_size=2, max_size=3)),
+        st.builds(lambda f, x: ast.Call(f, (x,)), st.sampled_from(["abs", "sin", "cos"]), children),
+        st.builds(lambda a, b, c: ast.Call("ramp", (a, b, c)), children, children, children),
+    )
+
+
+expr = st.recursive(st.one_of(quantity, name), _extend, max_leaves=6)
+measure = st.one_of(
+    st.builds(ast.Measure, st.sampled_from(DIRS), st.sampled_from(["force", "velocity", "position", "displacement"])),
+    st.builds(ast.Measure, st.none(), st.sampled_from(["distance", "time"])),
+)
+cond_expr = st.recursive(st.one_of(quantity, name, measure), _extend, max_leaves=4)
+compare = st.builds(ast.Compare, st.sampled_from(["<", ">", "<=", ">="]), cond_expr, cond_expr)
+cond = st.recursive(compare, lambda c: st.one_of(
+    st.builds(ast.BoolOp, st.sampled_from(["and", "or"]), c, c), st.builds(ast.Not, c)), max_leaves=4)
+
+kwarg = st.builds(ast.Kwarg, st.sampled_from(NAMES + ["omega", "zeta", "kp", "ki", "tilt"]), expr)
+kwargs = st.lists(kwarg, max_size=3).map(tuple)
+message = WORDS.filter(lambda s: '"' not in s)
+outcome = st.one_of(st.builds(ast.Outcome, st.just("next"), st.none()),
+                    st.builds(ast.Outcome, st.just("done"), st.none()),
+                    st.builds(ast.Outcome, st.just("fail"), st.one_of(st.none(), message)))
+until_line = st.builds(ast.UntilLine, cond, st.one_of(st.none(), expr), outcome)
+until = st.one_of(
+    st.builds(lambda line: ast.Until((line,), False), until_line),
+    st.builds(lambda lines: ast.Until(tuple(lines), True), st.lists(until_line, max_size=3)),
+)
+law = st.builds(ast.Law, st.sampled_from(["I", "PI", "state_feedback", "P"]), kwargs)
+feedforward = st.builds(ast.Feedforward, st.sampled_from(DIRS), expr, st.booleans())
+constraint = st.builds(ast.Constraint, st.sampled_from(["tool", "frame"]))
+move_item = st.one_of(
+    st.builds(ast.VelocityDir, st.sampled_from(DIRS), expr),
+    st.builds(ast.ForceDir, st.sampled_from(DIRS), expr, st.one_of(st.none(), law)),
+    st.builds(ast.TrackDir, st.sampled_from(DIRS), st.sampled_from(["velocity", "force"]),
+              st.one_of(st.none(), law)),
+    feedforward, constraint,
+)
+move = st.builds(ast.MoveStmt, st.sampled_from(["f", "contact", "peg"]),
+                 st.lists(move_item, max_size=4).map(tuple), st.one_of(st.none(), until))
+call_arg = st.builds(ast.CallArg, st.one_of(st.none(), st.sampled_from(NAMES)), expr)
+run = st.builds(ast.RunStmt, st.sampled_from(["t", "follow"]), st.lists(call_arg, max_size=3).map(tuple))
+robot_item = st.one_of(
+    st.builds(ast.PositionLoop, st.lists(kwarg, min_size=1, max_size=2).map(tuple)),
+    st.builds(lambda v: ast.Compliance(v, ()), expr),
+    st.builds(lambda dv: ast.Compliance(None, tuple(dv)),
+              st.lists(st.builds(ast.DirValue, st.sampled_from(DIRS), expr), min_size=1, max_size=3)),
+    st.builds(ast.Setting, st.sampled_from(["rate", "resolution", "noise"]), expr),
+    st.builds(ast.Limit, st.sampled_from(["force", "torque", "velocity"]), expr),
+)
+frame_item = st.one_of(
+    st.builds(ast.OriginTool), st.builds(ast.OriginWorld, expr, expr),
+    st.builds(ast.Orientation, st.sampled_from(["tracked", "tool"]), st.none()),
+    st.builds(ast.Orientation, st.just("world"), st.one_of(st.none(), expr)),
+    constraint, feedforward,
+)
+statement = st.one_of(
+    st.builds(ast.WorldStmt, st.sampled_from(["wall", "contour", "insertion"]), st.none(), kwargs),
+    st.builds(ast.WorldStmt, st.none(), st.sampled_from(["w.toml", "worlds/a b.toml"]), kwargs),
+    st.builds(ast.RobotStmt, st.lists(robot_item, max_size=3).map(tuple)),
+    st.builds(ast.ParamStmt, st.sampled_from(NAMES), expr),
+    st.builds(ast.FrameStmt, st.sampled_from(["f", "contact"]), st.lists(frame_item, max_size=3).map(tuple)),
+    st.builds(ast.TaskStmt, st.sampled_from(["t", "follow"]),
+              st.lists(st.builds(ast.TaskParam, st.sampled_from(NAMES), st.one_of(st.none(), expr)),
+                       max_size=2).map(tuple),
+              st.lists(st.one_of(move, run), max_size=2).map(tuple)),
+    run, move,
+)
+program = st.builds(ast.Program, st.lists(statement, max_size=4).map(tuple))
+
+_TOKEN = re.compile(r'"[^"\n]*"|\S+')
+SEPARATORS = st.sampled_from([" ", "  ", "\n", "\n    ", "\t", " # note\n", "\n\n", " #{ x: \"y\n"])
+
+
+@settings(max_examples=500, **FAST)
+@given(program)
+def test_formatted_tree_parses_back(tree):
+    text = format_program(tree)
+    assert parse(text) == tree
+    assert format_source(text) == text
+
+
+@settings(max_examples=300, **FAST)
+@given(program, st.data())
+def test_any_layout_formats_to_one_text(tree, data):
+    tokens = _TOKEN.findall(format_program(tree))
+    seps = data.draw(st.lists(SEPARATORS, min_size=len(tokens), max_size=len(tokens)))
+    layout = "".join(t + s for t, s in zip(tokens, seps))
+    assert parse(layout) == tree
+    once = format_source(layout)
+    assert parse(once) == tree
+    assert format_source(once) == once  # idempotent, comments included
+    assert all(c in once for c in re.findall(r"#[^\n]*", layout) if not c.startswith('#{ x: "y'))
+
+
+# ---- mutations ---------------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[1]
+SEEDS = [p.read_text(encoding="utf-8") for p in sorted((ROOT / "programs").glob("*.ctl"))]
+_LEX = re.compile(r'"[^"\n]*"|#[^\n]*|[A-Za-z_]\w*|(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|=>|<=|>=|\s+|\S')
+VOCAB = ["{", "}", "(", ")", ":", ",", "=", "=>", "move", "until", "for", "using", "track", "on",
+         "force", "velocity", "in", "compliantly", "task", "run", "param", "frame", "10", "mm/s",
+         "N", "%", '"', "#", "and", "or", "not", "x", "az", "ramp", "\n", "1e999", "0"]
+
+
+def _mutate(text: str, data) -> str:
+    tokens = _LEX.findall(text)
+    for _ in range(data.draw(st.integers(1, 3))):
+        kind = data.draw(st.sampled_from(["delete", "double", "swap", "replace", "stray", "truncate"]))
+        if not tokens:
+            break
+        i = data.draw(st.integers(0, len(tokens) - 1))
+        if kind == "delete":
+            del tokens[i]
+        elif kind == "double":
+            tokens.insert(i, tokens[i])
+        elif kind == "swap" and i + 1 < len(tokens):
+            tokens[i], tokens[i + 1] = tokens[i + 1], tokens[i]
+        elif kind == "replace":
+            tokens[i] = data.draw(st.sampled_from(VOCAB))
+        elif kind == "stray":
+            tokens.insert(i, data.draw(st.one_of(st.characters(), st.sampled_from(["\x00", "\ufeff", "é", "\r", "@", ";"]))))
+        else:
+            tokens = tokens[:i]
+    return "".join(tokens)
+
+
+def _front_end(text: str) -> None:
+    try:
+        check(parse(text, "m.ctl"), text, "m.ctl")
+    except CtlError as exc:
+        rendered = exc.render(text)
+        assert rendered.startswith("m.ctl") and exc.records()
+    is_complete(text)
+
+
+@settings(max_examples=800, **FAST)
+@given(st.sampled_from(SEEDS), st.data())
+def test_mutated_programs_raise_only_ctl_errors(seed, data):
+    _front_end(_mutate(seed, data))
+
+
+@settings(max_examples=500, **FAST)
+@given(program, st.data())
+def test_mutated_generated_programs_raise_only_ctl_errors(tree, data):
+    text = format_program(tree)
+    _front_end(text)  # a generated tree need not make sense: it may be rejected, never crash
+    _front_end(_mutate(text, data))
