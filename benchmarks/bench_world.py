@@ -91,24 +91,28 @@ def force_errors(world, samples, force: float) -> dict:
             "arcs": statistics.fmean(arcs) if arcs else float("nan")}
 
 
-def run(rate: float, speed: float) -> dict:
+def run(rate: float, speed: float, timed: bool = False) -> dict:
+    """One contour run; ``timed`` also splits the wall time into physics and controller."""
     backend = PymunkBackend(substep_rate=rate)
     backend.reset(BackendOptions(RobotPlan(), WorldPlan(name="contour")))
+    in_step = [0.0]
+    if timed:
+        step, clock = backend.step, time.perf_counter
+
+        def timed_step():
+            t = clock()
+            step()
+            in_step[0] += clock() - t
+
+        backend.step = timed_step
     t0 = time.perf_counter()
     out = follow_contour(backend, speed=speed)
     wall = time.perf_counter() - t0
+    n = round(out["t"] / backend.period)
     errors = force_errors(backend.world, out["samples"], 10.0)
-    # physics alone: the same number of periods with a constant command
-    backend.reset(BackendOptions(RobotPlan(), WorldPlan(name="contour")))
-    backend.command(Twist(0.0, 5.0, 0.0))
-    n = int(out["t"] / backend.period)
-    t1 = time.perf_counter()
-    for _ in range(n):
-        backend.step()
-    physics = time.perf_counter() - t1
     backend.close()
     return {"rate": rate, "robot_time": out["t"], "wall": wall, "rtf": out["t"] / wall,
-            "tick_us": wall / n * 1e6, "physics_us": physics / n * 1e6, "errors": errors,
+            "tick_us": wall / n * 1e6, "physics_us": in_step[0] / n * 1e6, "errors": errors,
             "lost": min(f for _, _, f in out["samples"])}
 
 
@@ -116,6 +120,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--speed", type=float, default=10.0)
     ap.add_argument("--rates", default="2000,1000")
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     K_f, K_tr = 0.32 * 8.3, 1.0
     predicted = args.speed ** 2 / (80.0 * K_f * K_tr)
@@ -124,9 +129,17 @@ def main() -> None:
     print(f"{'substeps':>9} {'robot s':>8} {'wall s':>7} {'RTF':>7} {'tick µs':>8} {'physics µs':>10}"
           f" {'|ΔF| arcs':>9} {'|ΔF| straight':>13} {'min F':>6}")
     for rate in (float(r) for r in args.rates.split(",")):
-        r = run(rate, args.speed)
-        print(f"{rate:7.0f}Hz {r['robot_time']:8.1f} {r['wall']:7.3f} {r['rtf']:6.0f}x {r['tick_us']:8.1f}"
-              f" {r['physics_us']:10.1f} {r['errors']['arcs']:9.3f} {r['errors']['straight']:13.3f} {r['lost']:6.2f}")
+        best = min((run(rate, args.speed) for _ in range(args.repeat)), key=lambda r: r["wall"])
+        timed = run(rate, args.speed, timed=True)
+        print(f"{rate:7.0f}Hz {best['robot_time']:8.1f} {best['wall']:7.3f} {best['rtf']:6.0f}x {best['tick_us']:8.1f}"
+              f" {timed['physics_us']:10.1f} {best['errors']['arcs']:9.3f} {best['errors']['straight']:13.3f}"
+              f" {best['lost']:6.2f}")
+    print("RTF = robot time / wall time (best of --repeat runs); physics µs = time in backend.step()"
+          " per control period;")
+    print("|ΔF| = mean |F_d - F| on arcs and straight parts, 30 mm after each joint left out; min F = lowest"
+          " force while following.")
+    refined = predicted * (1.0 + 2 * 0.75 / 11.0)
+    print(f"with the position loop's ramp lag 2ζ/ωp the arc error is v²/(r·K_f)·(1/K_tr + 2ζ/ωp) = {refined:.3f} N")
 
 
 if __name__ == "__main__":

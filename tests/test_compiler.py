@@ -10,7 +10,7 @@ import pytest
 from ctl_lang.check import check
 from ctl_lang.compiler import compile_warnings, lower
 from ctl_lang.compiler.lower import HANDLED_BY_EXPR, HANDLED_BY_PARENT, Lowerer
-from ctl_lang.errors import CtlError, CtlSemanticError, CtlUnitError
+from ctl_lang.errors import CtlSemanticError, CtlUnitError
 from ctl_lang.syntax import ast, parse
 from ctl_lang.syntax.printer import expr_text
 

@@ -27,6 +27,9 @@ What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in 
    twist (not quantised: a tachometer), the wrench plus Gaussian sensor noise (``noise`` std on
    fx and fy; the torque has no noise), the setpoint ``x_d`` as ``commanded`` and the flange pose.
 
+A moving workpiece (world parameter ``velocity``, along the tool's start +y, away from the tool
+when positive) is simulated exactly in its own frame; ``workpiece_offset()`` says how far it went.
+
 Units inside: mm, N, s, rad, so mass is in N·s²/mm (= 1000 kg) and inertia in N·mm·s².
 Options (constructor keywords, or ``BackendOptions.extra`` with the same names):
 ``substep_rate`` (Hz, 2000), ``tool_frequency`` (rad/s, 250), ``tool_damping`` (0.7).
@@ -51,7 +54,7 @@ __all__ = ["PymunkBackend", "loop_coefficients"]
 _SPRING_ARM = 1.0e6  # mm
 # Contacts: allowed overlap and how fast overlap is removed (a time constant of 5 ms; pymunk's
 # default is tuned for 60 Hz games and for pixels, far too loose for a 0.1 mm clearance).
-_SLOP = 1.0e-4  # mm
+_SLOP = 1.0e-2  # mm
 _BIAS = math.exp(-200.0)
 
 
@@ -158,12 +161,14 @@ class PymunkBackend:
             u0[1] += self._dist_offset[1]
         fb, sp = self._flange, self._space
         p, v = self._p, self._v
-        fb.position = (p[0], p[1])  # re-anchor: no drift between the loop and the kinematic body
+        ox, oy = self._offset(self._tick)
+        # re-anchor: no drift between the loop and the kinematic body (in the workpiece's frame)
+        fb.position = (p[0] - ox, p[1] - oy)
         fb.angle = p[2]
         if self._resolution > 0:
             self._substeps_quantised(u0, r)
         else:
-            rows = (self._coef @ np.array((p, v, u0, r))).tolist()
+            rows = (self._coef @ np.array((p, v, u0, r, self._minus_wp_vel))).tolist()
             if self._step_fn is not None and not self._first:
                 step, setv, setw = self._step_fn
                 space, body, dt = sp._space, fb._body, self._dt
@@ -192,22 +197,19 @@ class PymunkBackend:
 
     def workpiece_offset(self) -> tuple[float, float]:
         """How far the (moving) workpiece has moved from its start position, in mm."""
-        if self._workpiece is None or self._workpiece.body_type == pymunk.Body.STATIC:
-            return (0.0, 0.0)
-        x, y = self._workpiece.position
-        return (x, y)
+        return self._offset(self._tick)
 
     def insertion_depth(self) -> float:
         """Insertion depth of the peg tip below the hole mouth (insertion world only), in mm."""
         if not hasattr(self.world, "depth"):
             raise BackendError(f"the `{self.world.name}` world has no insertion depth")
-        x, y = self._tool.position
-        return self.world.depth(Pose(x, y, self._tool.angle))
+        return self.world.depth(self.tool_pose())
 
     def tool_pose(self) -> Pose:
-        """The exact (not quantised) tool tip pose."""
+        """The exact (not quantised) tool tip pose, world frame."""
         x, y = self._tool.position
-        return Pose(x, y, self._tool.angle)
+        ox, oy = self._offset(self._tick)
+        return Pose(x + ox, y + oy, self._tool.angle)
 
     @property
     def stiffness(self) -> tuple[float, float, float]:
@@ -251,7 +253,9 @@ class PymunkBackend:
         P = [loop_coefficients(robot.omega, robot.zeta, i * self._dt) for i in range(self._n + 1)]
         rows = [[(b - a) / self._dt for a, b in zip(P[i][0], P[i + 1][0])] for i in range(self._n)]
         rows += [list(P[-1][0]), list(P[-1][1])]
-        self._coef = np.array(rows)
+        # a fifth input, minus the workpiece velocity, shifts the flange velocities into the
+        # workpiece's frame (see _build_space); the end state stays in the world frame
+        self._coef = np.array([row + [1.0 if i < self._n else 0.0] for i, row in enumerate(rows)])
         self._one = loop_coefficients(robot.omega, robot.zeta, self._dt)
         self._first = True
         self._step_fn = _fast_api() if opts["fast"] else None
@@ -276,14 +280,15 @@ class PymunkBackend:
         space.collision_slop = _SLOP
         space.collision_bias = _BIAS
         start = world.start
-        # workpiece: static, or kinematic when it moves (along the tool's start +y)
-        if world.velocity:
-            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-            ax, ay = world.approach_axis
-            body.velocity = (world.velocity * ax, world.velocity * ay)
-            space.add(body)
-        else:
-            body = space.static_body
+        # The workpiece is static in pymunk. A moving workpiece (constant velocity along the
+        # tool's start +y) is simulated in the workpiece's own frame instead: the flange is moved
+        # by its world motion minus the workpiece's, and poses are shifted back on reading. With
+        # no gravity and only relative forces (springs, contacts, friction) this Galilean change
+        # of frame is exact, and it spares pymunk re-indexing hundreds of moving segments.
+        body = space.static_body
+        ax, ay = world.approach_axis
+        self._wp_vel = (world.velocity * ax, world.velocity * ay)
+        self._minus_wp_vel = (-self._wp_vel[0], -self._wp_vel[1], 0.0)
         shapes = []
         for chain in world.chains:
             closed = len(chain) > 2 and chain[0] == chain[-1]
@@ -345,6 +350,7 @@ class PymunkBackend:
         fb, sp = self._flange, self._space
         p, v = list(self._p), list(self._v)
         floor = math.floor
+        wvx, wvy = self._wp_vel
         for i in range(self._n):
             new_p = [0.0, 0.0, 0.0]
             for j in range(3):
@@ -353,7 +359,7 @@ class PymunkBackend:
                 u = u0[j] + r[j] * i * dt + e
                 new_p[j] = P0 * p[j] + P1 * v[j] + P2 * u + P3 * r[j]
                 v[j] = V0 * p[j] + V1 * v[j] + V2 * u + V3 * r[j]
-            fb.velocity = ((new_p[0] - p[0]) / dt, (new_p[1] - p[1]) / dt)
+            fb.velocity = ((new_p[0] - p[0]) / dt - wvx, (new_p[1] - p[1]) / dt - wvy)
             fb.angular_velocity = (new_p[2] - p[2]) / dt
             sp.step(dt)
             p = new_p
@@ -369,11 +375,19 @@ class PymunkBackend:
         self._noise_at += 1
         return self._noise[self._noise_at - 1]
 
+    def _offset(self, tick: int) -> tuple[float, float]:
+        """Workpiece displacement after ``tick`` periods (the shift between the two frames)."""
+        t = tick * self.period
+        return (self._wp_vel[0] * t, self._wp_vel[1] * t)
+
     def _measure(self) -> State:
         tool = self._tool
+        ox, oy = self._offset(self._tick)
         tx, ty = tool.position
+        tx, ty = tx + ox, ty + oy
         ta = tool.angle
         tvx, tvy = tool.velocity
+        tvx, tvy = tvx + self._wp_vel[0], tvy + self._wp_vel[1]
         tw = tool.angular_velocity
         (fx, fy, fa), (fvx, fvy, fw) = self._p, self._v
         kx, ky, kaz = self._k

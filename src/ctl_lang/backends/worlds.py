@@ -168,7 +168,7 @@ class World:
     @property
     def approach_axis(self) -> Point:
         """Unit vector of the tool's start +y axis in world coordinates."""
-        return (-math.sin(self.start.az), math.cos(self.start.az))
+        return (0.0 - math.sin(self.start.az), math.cos(self.start.az))  # 0.0 - : no -0.0
 
     def outline(self) -> list[list[Point]]:
         """The workpiece polylines, for plotting."""
@@ -475,7 +475,10 @@ def load_world_file(path: str, params: Optional[Mapping[str, float]] = None) -> 
         message = str(exc)
         where = re.search(r"\(at line (\d+), column (\d+)\)", message)
         line, col = (int(where.group(1)), int(where.group(2))) if where else (0, 0)
-        message = re.sub(r"\s*\(at line \d+, column \d+\)", "", message)
+        if "(at end of document)" in message and text:
+            lines = text.splitlines()
+            line, col = len(lines), len(lines[-1]) + 1
+        message = re.sub(r"\s*\(at (line \d+, column \d+|end of document)\)", "", message)
         raise WorldError(Diagnostic(f"not valid TOML: {message}", line, col, path,
                                     hint="see the world file format in the README (Worlds)"), text) from None
     return _FileReader(path, text).world(data, dict(params or {}))
@@ -496,6 +499,8 @@ class _FileReader:
     def _line_of(self, table: Optional[str], index: int, key: Optional[str]) -> tuple[int, int]:
         """Best-effort line and column of ``key`` in the ``index``-th ``[table]``/``[[table]]``."""
         start, end = 0, len(self.lines)
+        if table is None and key is None:
+            return 0, 0  # about the whole file
         if table is not None:
             header = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
             found = [i for i, ln in enumerate(self.lines) if header.match(ln)]

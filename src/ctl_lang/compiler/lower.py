@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from typing import Iterable, Mapping, Optional
 
 from .. import expr as ex
-from ..errors import CtlError, CtlSemanticError, CtlSyntaxError, CtlUnitError, Diagnostic
+from ..errors import CtlSemanticError, CtlSyntaxError, CtlUnitError, Diagnostic
 from ..syntax import ast
 from ..units import (ANGLE, ANGULAR_VELOCITY, COMPLIANCE_ANGULAR, COMPLIANCE_LINEAR, DIMENSIONLESS,
                      FORCE, LENGTH, RATE, STIFFNESS_LINEAR, TIME, TORQUE, VELOCITY, Dim, describe,
@@ -102,7 +102,7 @@ class Lowerer:
         self.overrides = dict(overrides)
         self.only_task = task
         self.errors: list[Diagnostic] = []
-        self.world = WorldPlan()
+        self.world = WorldPlan(name="wall")  # no `world` statement: the flat wall (DESIGN.md §6)
         self.robot = RobotPlan()
         self._robot_given: dict[str, ast.Node] = {}
         self._per_direction_compliance: dict[str, float] = {}
@@ -126,7 +126,7 @@ class Lowerer:
     def run(self) -> TaskPlan:
         program: ast.Program = self.checked.program
         try:
-            self.space = _space_of(program)
+            self.space = getattr(self.checked, "space", None) or _space_of(program)
             self.robot.compliance = _default_compliance(self.space)
             self._parsed_overrides = self._parse_overrides()
             self.visit(program)

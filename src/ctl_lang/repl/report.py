@@ -91,6 +91,8 @@ def _outcome_text(outcome: str, message: str) -> str:
     if outcome == "fail":
         return f'fail "{message}"' if message else "fail"
     if outcome == "stopped":
+        if message.startswith("safe stop"):
+            return message
         return f"safe stop: {message}" if message else "safe stop"
     return outcome
 

@@ -336,7 +336,13 @@ class Session:
         backend = self._ensure_backend()
         try:
             options = {"progress": self.progress} if self.progress else {}
-            rec.result = engine.run_plan(rec.plan, backend, carry=self.carry, **options)
+            if self.progress is not None and hasattr(self.progress, "start"):
+                self.progress.start(len(rec.plan.sequence))
+            try:
+                rec.result = engine.run_plan(rec.plan, backend, carry=self.carry, **options)
+            finally:
+                if self.progress is not None and hasattr(self.progress, "close"):
+                    self.progress.close()
         except KeyboardInterrupt:
             # the executor let Ctrl-C through: make the safe stop ourselves
             _safe_stop(backend)
@@ -415,12 +421,15 @@ class Session:
         """Run a ``:command`` (given without its colon)."""
         name, _, rest = line.strip().partition(" ")
         name = _ALIASES.get(name, name)
+        starting = [c.name for c in COMMANDS if c.name.startswith(name)] if name else []
+        if name not in {c.name for c in COMMANDS} and len(starting) == 1:
+            name = starting[0]  # a unique abbreviation: `:st` is `:state`
         rest = rest.strip()
         handler = getattr(self, f"cmd_{name}", None)
         if handler is None or not any(c.name == name for c in COMMANDS):
             known = ", ".join(":" + c.name for c in COMMANDS)
             import difflib
-            close = difflib.get_close_matches(name, [c.name for c in COMMANDS], n=1)
+            close = starting[:1] or difflib.get_close_matches(name, [c.name for c in COMMANDS], n=1)
             hint = f"did you mean :{close[0]}?" if close else f"commands: {known}"
             self._error(render([Diagnostic(f"unknown command `:{name}`", file="<command>", hint=hint)]))
             return False

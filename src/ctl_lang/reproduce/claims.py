@@ -21,7 +21,7 @@ import numpy as np
 
 from . import analysis as an
 from . import theory
-from .runner import Run, RunData
+from .runner import EXECUTOR_DELAY, Run, RunData
 
 __all__ = ["Claim", "Verdict", "CLAIMS", "claim_ids", "runs_for", "judge", "ClaimResult"]
 
@@ -150,7 +150,7 @@ def _loop_model(data: RunData):
     from ..compiler.stability import LoopModel
 
     robot = _robot(data)
-    return LoopModel(robot["omega"], robot["zeta"], 1.0 / robot["rate"], int(robot.get("delay", 0)))
+    return LoopModel(robot["omega"], robot["zeta"], 1.0 / robot["rate"], EXECUTOR_DELAY)
 
 
 def _model_rise(data: RunData) -> float:
@@ -169,9 +169,10 @@ def _model_loop(data: RunData, **kwargs) -> theory.LoopResponse:
     d = _force_direction(data)
     robot = _robot(data)
     kp, ki = _law_gains(d)
-    return theory.force_loop(kp=kp, ki=ki, compliance=d["compliance"], force=d["setpoint"],
-                             omega=robot["omega"], zeta=robot["zeta"], rate=robot["rate"],
-                             delay=int(robot.get("delay", 0)), **kwargs)
+    options = dict(kp=kp, ki=ki, compliance=d["compliance"], force=d["setpoint"],
+                   omega=robot["omega"], zeta=robot["zeta"], rate=robot["rate"], delay=EXECUTOR_DELAY)
+    options.update(kwargs)
+    return theory.force_loop(**options)
 
 
 # ---- what the trace says -----------------------------------------------------------------------
@@ -200,16 +201,21 @@ def _approach(data: RunData) -> tuple[float, float, float]:
 
 
 def _position_step(data: RunData) -> tuple[float, float, float]:
-    """(90 % rise time, step size, pulse middle) of the position-step run."""
-    t, y, vy = data.trace["t"], data.trace["y"], data.trace["vy"]
-    period = 1.0 / _robot(data)["rate"]
-    pulse = np.nonzero(np.abs(vy) > 1e-9)[0]
-    if len(pulse) == 0:
+    """(90 % rise time, step size, middle of the setpoint ramp) of the position-step run.
+
+    The setpoint the robot received (trace column ``cmd_y``) ramps over the pulse's periods;
+    time counts from the middle of that ramp, where an ideal step would have been.
+    """
+    t, y, cmd = data.trace["t"], data.trace["y"], data.trace["cmd_y"]
+    moving = np.nonzero(np.abs(cmd - cmd[0]) > 1e-9)[0]
+    if len(moving) == 0:
         return math.nan, 0.0, math.nan
-    step = float(np.sum(vy[pulse]) * period)
-    middle = float(t[pulse[0]] + 0.5 * len(pulse) * period)
-    rise = an.rise_time(t, y - y[0], step, t0=middle)
-    return rise, step, middle
+    step = float(cmd[-1] - cmd[0])
+    done = np.nonzero(np.abs(cmd - cmd[-1]) <= 1e-9 * max(1.0, abs(step)))[0]
+    t_start = float(t[moving[0] - 1]) if moving[0] > 0 else float(t[0])
+    t_end = float(t[done[0]])
+    middle = 0.5 * (t_start + t_end)
+    return an.rise_time(t, y - y[0], step, t0=middle), step, middle
 
 
 # ---- the runs ----------------------------------------------------------------------------------
@@ -231,7 +237,8 @@ def _approach_run(gain: int) -> Run:
 
 POSITION_STEP = _run("position_step", "position_step.ctl")
 I_STEP = _run("i_step", "force_i.ctl", duration="2.5 s")
-STATIC_RES = _run("static_resolution", "force_pi.ctl", task="pi_100", resolution=f"{RESOLUTION} mm", duration="4 s")
+STATIC_RES = _run("static_resolution", "force_pi.ctl", 2.0, task="pi_100", resolution=f"{RESOLUTION} mm",
+                  duration="8 s")
 MOVING = _run("moving", "moving_wall.ctl", 2.0, v0=f"{V0} mm/s")
 MOVING_FF = _run("moving_ff", "moving_wall.ctl", 2.0, v0=f"{V0} mm/s", ff=f"{V0} mm/s")
 DISTURBED = _run("disturbance", "disturbance.ctl", 2.0, disturbance=f"{DISTURBANCE} N")
@@ -260,8 +267,15 @@ def _contour_run(speed: int, quick: bool, resolution: float = 0.0) -> Run:
     return _run(name, "contour.ctl", 1100.0 / speed, speed=f"{speed} mm/s", length=length, **extra)
 
 
+CLAIM_OFFSETS = (0.0, 0.5, 1.0)  # mm: start offsets within the hole's 1.5 mm chamfer
+
+
 def insertion_grid(quick: bool) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """(tilts in deg, offsets in mm) of the insertion sweep; the claim uses |tilt| <= 3°."""
+    """(tilts in deg, offsets in mm) of the insertion sweep.
+
+    The claim counts |tilt| <= 3° at the offsets of :data:`CLAIM_OFFSETS` (the chamfer catches
+    the peg); the full sweep goes wider, for the map.
+    """
     if quick:
         return (-3.0, 0.0, 3.0), (0.0, 1.0)
     return tuple(float(a) for a in range(-5, 6)), (0.0, 0.5, 1.0, 1.5, 2.0)
@@ -295,8 +309,13 @@ def _judge_force_step(results, quick):
     rise, over = _force_step(data)
     pos_rise = _position_step(pos)[0]
     rel = _rel(rise, pos_rise)
+    # the same loop with the proportional term on the measured force only (no setpoint kick)
+    no_kick = _model_loop(data, duration=2.0, setpoint_weight=0.0)
+    no_kick_rise = an.rise_time(no_kick.t, no_kick.force, F_D)
     return Verdict(_model_rise(data), rise, rel, _ok(rel) and rel <= 0.15,
-                   f"position step {pos_rise:.3f} s (sim); force-step overshoot {100 * over:.0f} %")
+                   f"position step {pos_rise:.3f} s (sim); force-step overshoot {100 * over:.0f} %. "
+                   f"The law's proportional kick c·kp·F_d makes the step faster than h(s); with "
+                   f"the P term on the measured force only the model gives {no_kick_rise:.3f} s")
 
 
 def _judge_collision(results, quick):
@@ -305,8 +324,10 @@ def _judge_collision(results, quick):
     gap = 60.0
     model = _model_loop(data, gap=gap, duration=3.0)
     predicted = an.overshoot(model.force, F_D)
+    fine = _model_loop(data, gap=gap, duration=3.0, rate=2000.0)  # near the continuous limit
     return Verdict(100 * predicted, 100 * over, None, _ok(over) and over < 0.20,
-                   "theory: the sampled linear loop of eq. 11 with a unilateral contact")
+                   f"theory: the linear loop of eq. 11 at 50 Hz with a unilateral contact; in "
+                   f"continuous time (2 kHz) it gives {100 * an.overshoot(fine.force, F_D):.0f} %")
 
 
 def _judge_approach_speed(results, quick):
@@ -365,7 +386,14 @@ def _contour_judge(speed: int, paper: float):
             predicted = arc_force_error(speed, 80.0, d["K_vx"], 1.0)
         rel = _rel(simulated, paper)
         detail = ", ".join(f"{e:+.2f}" for e in errors)
-        note = f"mean |error| over the arcs ({detail} N); outcome {data.outcome}"
+        robot = _robot(data)
+        # eq. 25 takes the motion to follow the command at once; the position loop lags it by
+        # about 2ζ/ωp plus half a period, which turns the velocity direction further by ω·lag
+        lag = 2 * robot["zeta"] / robot["omega"] + 0.5 / robot["rate"]
+        k_track = float(_force_direction(data, direction="az")["law"]["ki"])
+        note = (f"mean |error| over the middle of each arc ({detail} N); outcome {data.outcome}. "
+                f"Eq. 25 with the position loop's lag ({lag:.3f} s) taken into account, "
+                f"×(1 + K_tr·lag): {predicted * (1 + k_track * lag):.2f} N")
         return Verdict(predicted, simulated, rel, _ok(rel) and rel <= 0.20 and data.outcome == "done",
                        note)
     return judge
@@ -374,7 +402,7 @@ def _contour_judge(speed: int, paper: float):
 def _judge_limit_cycle_static(results, quick):
     data = _need(results, STATIC_RES.key)
     t, fy = data.trace["t"], data.trace["fy"]
-    cycle = an.peak_to_peak(fy[an.window(t, t[-1] - 1.5)])
+    cycle = an.peak_to_peak(fy[an.window(t, t[-1] - 2.0)])  # 6 s after the step: sustained only
     d = _force_direction(data)
     bound = _prediction(d, "limit_cycle_bound", "limit_cycle")
     if bound is None:
@@ -382,8 +410,8 @@ def _judge_limit_cycle_static(results, quick):
         bound = limit_cycle_bound(d["compliance"], RESOLUTION)
     present = cycle > 0.1 * bound
     return Verdict(bound, cycle, None, present and cycle <= bound * 1.0001,
-                   f"peak-to-peak over the last 1.5 s, Δx = {RESOLUTION} mm; must be present "
-                   f"(> 10 % of the bound) and within it")
+                   f"peak-to-peak over the last 2 s of an 8 s press, Δx = {RESOLUTION} mm; a "
+                   f"limit cycle must be there (> 10 % of the bound) and within the bound")
 
 
 def _judge_limit_cycle_moving(results, quick):
@@ -396,7 +424,7 @@ def _judge_limit_cycle_moving(results, quick):
     text = "; ".join(f"{kind}s " + ", ".join(f"{v:.2f}" for v in vals) for kind, vals in added.items() if vals)
     static = _need(results, STATIC_RES.key)
     t, fy = static.trace["t"], static.trace["fy"]
-    static_cycle = ripple(fy[an.window(t, t[-1] - 2.5)], int(2 * _robot(static)["rate"]))
+    static_cycle = an.peak_to_peak(fy[an.window(t, t[-1] - 2.0)])
     return Verdict(0.0, worst, None, _ok(worst) and worst <= 0.25 * bound,
                    f"force ripple added by Δx = {RESOLUTION} mm at 10 mm/s, per piece of the edge: "
                    f"{text} N (static contact: {static_cycle:.2f} N; k0·Δx = {bound:.2f} N)")
@@ -461,21 +489,21 @@ def _judge_disturbance(results, quick):
 
 def _judge_insertion(results, quick):
     tilts, offsets = insertion_grid(quick)
-    failures = []
-    for a in tilts:
-        for o in offsets:
-            data = results.get(insertion_key(a, o))
-            if data is None or not data.ok or data.outcome != "done":
-                failures.append(abs(a))
-    inside = [a for a in tilts if abs(a) <= 3.0]
-    largest = max(abs(a) for a in tilts)
-    reach = min(failures) - 1.0 if failures else largest  # tilts are a 1° (or coarser) grid
-    ok_inside = not any(f <= 3.0 for f in failures)
-    n_inside = len(inside) * len(offsets)
-    n_fail_inside = sum(1 for f in failures if f <= 3.0)
-    return Verdict(math.nan, reach, None, ok_inside,
-                   f"{n_inside - n_fail_inside}/{n_inside} insertions with |tilt| <= 3° done "
-                   f"(offsets {', '.join(f'{o:g}' for o in offsets)} mm)")
+    offsets = [o for o in offsets if o in CLAIM_OFFSETS]
+    failed = sorted(abs(a) for a in tilts for o in offsets
+                    if not _inserted(results.get(insertion_key(a, o))))
+    inside = [(a, o) for a in tilts for o in offsets if abs(a) <= 3.0]
+    n_fail_inside = sum(1 for f in failed if f <= 3.0)
+    # the largest tilt of the grid up to which every insertion succeeds
+    reach = max((abs(a) for a in tilts if not failed or abs(a) < failed[0]), default=math.nan)
+    return Verdict(math.nan, reach, None, n_fail_inside == 0 and bool(inside),
+                   f"{len(inside) - n_fail_inside}/{len(inside)} insertions with |tilt| <= 3° "
+                   f"reach 38 mm depth (offsets {', '.join(f'{o:g}' for o in offsets)} mm); "
+                   f"simulated = largest tilt of the sweep with no failure up to it")
+
+
+def _inserted(data: Optional[RunData]) -> bool:
+    return data is not None and data.ok and data.outcome == "done"
 
 
 # ---- contour geometry --------------------------------------------------------------------------
@@ -568,7 +596,7 @@ CLAIMS: tuple[Claim, ...] = (
           0.24, "§5.1, Fig. 10A", "±15 % of our position step", "s",
           lambda q: [POSITION_STEP, _step_run(100)], _judge_force_step),
     Claim("3", "collision at the steady approach speed, designed PI: force overshoot",
-          "< 20", "§3.1, §5.1, Fig. 10B", "below 20 %", "%",
+          "< 20 %", "§3.1, §5.1, Fig. 10B", "below 20 %", "%",
           lambda q: [_approach_run(100)], _judge_collision),
     Claim("4", "approach speed for 15 N at 3 N/mm, designed PI (eq. 15)",
           56.0, "§5.1", "±5 % of the paper", "mm/s",

@@ -57,8 +57,8 @@ def _position_step(runs, folder: Path):
     tt = np.linspace(0, 1.5, 600)
     model = theory.position_step_response(tt, robot["omega"], robot["zeta"])
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    ax.plot(tt, model, "--", color="0.4", lw=1.2, label=f"h(s), ζ {robot['zeta']:g}, ω {robot['omega']:g} rad/s")
-    ax.plot(t, y, color=COLORS[100], lw=1.8, label="simulated tool position")
+    ax.plot(t, y, "o", color=COLORS[100], ms=3.2, label="simulated tool position (50 Hz samples)")
+    ax.plot(tt, model, "-", color="0.25", lw=1.0, label=f"h(s), ζ {robot['zeta']:g}, ω {robot['omega']:g} rad/s")
     ax.axhline(0.9, color="0.6", lw=0.8, ls=":")
     ax.axvline(0.24, color="#b22", lw=0.8, ls=":", label="paper: 90 % at 0.24 s")
     ax.plot([rise], [0.9], "o", color=COLORS[100], ms=5)
@@ -68,7 +68,7 @@ def _position_step(runs, folder: Path):
     ax.set_xlabel("time after the setpoint step (s)")
     ax.set_ylabel(f"position / step ({step:.0f} mm)")
     ax.set_title("Position step of the identified position loop (paper Fig. 9)")
-    ax.legend(loc="lower right", fontsize=8)
+    _legend(ax, loc="lower right", fontsize=8)
     return _save(fig, folder, "position_step.png")
 
 
@@ -98,7 +98,7 @@ def _force_pi(runs, folder: Path):
     a.set_xlabel("time (s)")
     a.set_ylabel("contact force (N)")
     a.set_title("A. Force step, 15 N at 3 N/mm (dashed: linear model)")
-    a.legend(loc="lower right", fontsize=7.5)
+    _legend(a, loc="lower right", fontsize=7.5)
     for g, data in approaches.items():
         if data is None:
             continue
@@ -116,7 +116,7 @@ def _force_pi(runs, folder: Path):
     b.set_xlim(-0.3, 1.5)
     b.set_xlabel("time after first contact (s)")
     b.set_title("B. Approach: collision at the steady approach speed")
-    b.legend(loc="lower right", fontsize=7.5)
+    _legend(b, loc="lower right", fontsize=7.5)
     fig.suptitle("PI force control at 100, 71 and 50 % of the designed gains (paper Fig. 10)",
                  fontsize=10)
     fig.tight_layout()
@@ -186,7 +186,7 @@ def _insertion(runs, folder: Path, quick: bool):
     ax.set_xlim(min(tilts) - 0.7, max(tilts) + 0.7)
     ax.set_ylim(min(offsets) - 0.35, max(offsets) + 0.35)
     ax.set_title("Peg-in-hole, 30 mm peg, 0.1 mm clearance: outcome by start pose (§5.3)")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=4, fontsize=7.5, frameon=False)
+    _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=4, fontsize=7.5, frameon=False)
     fig.tight_layout()
     return _save(fig, folder, "insertion_map.png")
 
@@ -209,7 +209,7 @@ def _properties(runs, folder: Path):
     a.set_title(f"A. Wall moving away at {cl.V0:g} mm/s (§3.2, 3.5)", fontsize=9, loc="left")
     a.set_xlabel("time (s)")
     a.set_ylabel("contact force (N)")
-    a.legend(fontsize=7.5, loc="lower right")
+    _legend(a, fontsize=7.5, loc="lower right")
     if dist is not None:
         b.plot(dist.trace["t"], dist.trace["fy"], color=COLORS[100], lw=1.5)
         at = float(dict(cl.DISTURBED.overrides).get("disturbance_at", "1.5 s").split()[0])
@@ -227,11 +227,17 @@ def _properties(runs, folder: Path):
                   label=f"±k0·Δx/2 (k0·Δx = {bound:.2f} N)")
         c.set_ylim(cl.F_D - 1.5 * bound, cl.F_D + 1.5 * bound)
         c.set_xlim(1.0, t[-1])
-        c.legend(fontsize=7.5, loc="lower right")
+        _legend(c, fontsize=7.5, loc="lower right")
     c.set_title(f"C. Static contact, resolution {cl.RESOLUTION:g} mm (§3.6)", fontsize=9, loc="left")
     c.set_xlabel("time (s)")
     fig.tight_layout()
     return _save(fig, folder, "properties.png")
+
+
+def _legend(ax, **options) -> None:
+    """A legend, when the panel has labelled lines (panels of missing runs have none)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**options)
 
 
 def _save(fig, folder: Path, name: str) -> str:

@@ -75,10 +75,10 @@ def report_markdown(results: list[ClaimResult], *, quick: bool, wall_time: float
     for r in results:
         mark = "pass" if r.verdict.passed else "FAIL"
         out.append(f"- **{r.claim.id}** ({mark}): {r.verdict.note}")
-    out += ["", "Theory: closed forms are the compiler's predictions (`ctl compile`); rise times "
-            "and overshoots come from the sampled linear loop of the paper's Fig. 3 with the "
-            "plan's robot (rate, computation delay), the model the compiler's stability check "
-            "uses.", ""]
+    out += ["", "Theory: the closed forms are the compiler's predictions (`ctl compile`); rise "
+            "times and overshoots come from the sampled linear loop of the paper's Fig. 3 (the "
+            "compiler's stability model) at the plan's rate and the computation delay the runs "
+            "use (0 ticks, as `ctl run`).", ""]
     if figures:
         out += ["## Figures", ""]
         out += [f"![{name}]({name})" for name in figures]

@@ -13,7 +13,6 @@ workers or the order in which they finish.
 
 from __future__ import annotations
 
-import math
 import multiprocessing
 import os
 import time
@@ -25,9 +24,12 @@ from typing import Iterable, Optional
 import numpy as np
 
 __all__ = ["Run", "RunData", "run_all", "run_one", "experiment_path", "experiment_text",
-           "EXPERIMENTS"]
+           "EXPERIMENTS", "EXECUTOR_DELAY"]
 
 EXPERIMENTS = "ctl_lang.reproduce.experiments"
+# Computation delay (ticks) the runs execute with: the executor's default, as `ctl run` does
+# (the command computed from a reading is sent in the same tick). The theory uses the same.
+EXECUTOR_DELAY = 0
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,7 @@ class Run:
 
 @dataclass
 class RunData:
-    """What one run left: the trace by column, the outcome, the plan JSON, world geometry.
+    """What one run left: the trace by column, the outcome, the moves and the plan JSON.
 
     ``error`` is set (and the trace empty) when the run could not be compiled or executed.
     """
@@ -68,7 +70,6 @@ class RunData:
     message: str = ""
     moves: list[dict] = field(default_factory=list)
     plan: dict = field(default_factory=dict)
-    world: dict = field(default_factory=dict)
     wall_time: float = 0.0
     error: Optional[str] = None
 
@@ -96,14 +97,6 @@ def _columns(trace) -> dict[str, np.ndarray]:
     return {name: np.array(trace[name], dtype=float) for name in NUMERIC_COLUMNS}
 
 
-def _world_info(backend) -> dict:
-    """Geometry the analysis needs from the world (the contour's arcs), if it offers it."""
-    info = getattr(backend, "geometry", None)
-    if callable(info):
-        info = info()
-    return dict(info) if isinstance(info, dict) else {}
-
-
 def run_one(run: Run) -> RunData:
     """Compile and execute one run in this process (the worker of :func:`run_all`)."""
     from .. import compile_program, execute
@@ -127,11 +120,10 @@ def run_one(run: Run) -> RunData:
             plan = lower(check(parse(text, path), text, path), dict(run.overrides), run.task)
         data.plan = plan.to_json()
         backend = PymunkBackend()
-        result = execute(plan, backend, seed=run.seed, watchdog=0)
+        result = execute(plan, backend, seed=run.seed, watchdog=0, delay=EXECUTOR_DELAY)
         data.trace = _columns(result.trace)
         data.outcome, data.message = result.outcome, result.message or ""
         data.moves = [m.to_json() for m in result.moves]
-        data.world = _world_info(backend)
     except CtlError as exc:
         data.error = exc.render()
     except Exception as exc:  # a run that breaks must not hide the other claims
@@ -179,6 +171,3 @@ def run_all(runs: Iterable[Run], workers: Optional[int] = None) -> dict[str, Run
         results = list(pool.map(run_one, ordered, chunksize=1))
     return {d.run.key: d for d in results}
 
-
-def finite(value: float) -> bool:
-    return value is not None and not (isinstance(value, float) and math.isnan(value))

@@ -358,19 +358,27 @@ class _Runner:
                 uy += ff_task[1](tm, None)
                 uw += ff_task[2](tm, None)
             tool_w = 0.0 if constrain_tool else uw
-            wx = c * ux - s * uy
-            wy = s * ux + c * uy
-            if not origin_tool:  # the tool point of a twist taken at the frame origin
-                wx -= tool_w * ry
-                wy += tool_w * rx
             frame_w = uw
             if ff_world is not None:
-                wx += ff_world[0](tm, None)
-                wy += ff_world[1](tm, None)
                 fw = ff_world[2](tm, None)
                 tool_w += fw
                 frame_w += fw
-                ux, uy = c * wx + s * wy, c * wy - s * wx
+            if tracked and frozen_az is None and frame_w != 0.0:
+                # the frame turns during the coming period while the twist sent is held: express
+                # the twist with the frame's orientation at the middle of the period
+                mid = tfaz + 0.5 * T * frame_w
+                cc, ss = cos(mid), sin(mid)
+            else:
+                cc, ss = c, s
+            wx = cc * ux - ss * uy
+            wy = ss * ux + cc * uy
+            if not origin_tool:  # the tool point of a twist taken at the frame origin
+                wx -= tool_w * ry
+                wy += tool_w * rx
+            if ff_world is not None:
+                wx += ff_world[0](tm, None)
+                wy += ff_world[1](tm, None)
+                ux, uy = cc * wx + ss * wy, cc * wy - ss * wx
             # 5. command, integrate the frame
             twist = Twist(wx, wy, tool_w)
             if delay:

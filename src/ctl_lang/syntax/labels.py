@@ -149,6 +149,9 @@ def diagnose(exc: UnexpectedInput, text: str, path: str) -> Diagnostic:
         if "RBRACE" in expected:
             return Diagnostic("unexpected end of the program: a `{` is not closed", line, col, path,
                               hint="add the missing `}`; every `{` needs its `}`")
+        if _label(exc) == "missing_unit" or text.rstrip().endswith("/"):
+            return Diagnostic("unexpected end of the program", line, col, path,
+                              hint="`/` needs a unit or a value after it, e.g. `10 mm/s` or `8.3 /s`")
         return Diagnostic("unexpected end of the program", line, col, path,
                           hint=f"expected {_expected_list(parser, expected)}")
 

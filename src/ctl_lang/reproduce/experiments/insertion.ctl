@@ -2,8 +2,11 @@
 # pose with an orientation error `tilt` and a lateral error `offset`
 param tilt = 2 deg
 param offset = 1 mm
+param depth = 40 mm
+param mouth = 5 mm               # where the world puts the hole's mouth: y = 5 mm, the peg's
+                                 # lowest corner starting at y = 0
 
-world insertion { tilt = tilt, offset = offset }
+world insertion { tilt = tilt, offset = offset, depth = depth }
 
 robot {
     compliance { x: 0.2 mm/N  y: 0.2 mm/N  az: 0.0001 rad/(N*mm) }
@@ -27,9 +30,9 @@ task insert {
         y:  velocity 5 mm/s
         az: force 0 N*mm
     } until {
-        y displacement > 38 mm   => done
-        y force > 40 N           => fail "jammed"
-        time > 20 s              => fail "timeout"
+        y position > mouth + depth - 2 mm => done     # the peg tip 38 mm deep
+        y force > 40 N                    => fail "jammed"
+        time > 20 s                       => fail "timeout"
     }
 }
 

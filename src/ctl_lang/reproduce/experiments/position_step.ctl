@@ -1,6 +1,7 @@
 # position_step.ctl — step response of the identified position loop (paper §5, Fig. 9)
-# The language commands velocities, so the step of the position setpoint is a velocity pulse
-# lasting one control period; the analysis counts time from the middle of that pulse.
+# The language commands velocities, so the step of the position setpoint is a short velocity
+# pulse (the `until` sees time 0 and then one period: two ticks); the analysis counts time from
+# the middle of the setpoint ramp the robot received.
 param step = 10 mm
 param period = 20 ms
 
@@ -20,7 +21,7 @@ frame tool {
 task position_step {
     move compliantly in tool {
         x:  velocity 0 mm/s
-        y:  velocity step / period
+        y:  velocity step / (2 * period)
         az: velocity 0 rad/s
     } until time > 0.5 * period
 

@@ -1,0 +1,1 @@
+# experiments - the ctl_lang programs `ctl reproduce` runs (package data; see ../claims.py)

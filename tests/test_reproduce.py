@@ -1,0 +1,213 @@
+# test_reproduce.py - `ctl reproduce`: every claim of part II within its stated tolerance
+"""The reproduction of the paper, as tests.
+
+One full (not quick) reproduction runs once per session (a few seconds on two cores); each
+claim is a test case asserting its verdict. Claims our runtime does not reproduce yet are
+strict ``xfail`` with the reason (``notes/reproduce_needs.md`` has the details): they turn
+into failures the day they start to pass, so the list stays honest. The rest checks the
+machinery: determinism, the theory against the compiler's model, the runner, the CLI.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ctl_lang.reproduce import claims as cl
+from ctl_lang.reproduce import reproduce, select_claims, theory
+from ctl_lang.reproduce.analysis import overshoot, rise_time
+from ctl_lang.reproduce.runner import Run, experiment_text, run_all, run_one
+
+# Claims the runtime does not reproduce today, and why (see notes/reproduce_needs.md).
+KNOWN_GAPS = {
+    "2": "the designed PI's proportional kick makes the force step faster than h(s) "
+         "(0.16 s; theory agrees), the paper measured 0.24 s for both",
+    "3": "the sampled (50 Hz) designed PI overshoots ~24 % after a collision (theory 29 %); "
+         "only the continuous-time loop stays below 20 %",
+    "8a": "the pymunk world's quantised position loop settles: no sustained static limit cycle",
+    "8b": "with no static limit cycle there is none to vanish; the ripple added on the arcs "
+          "is above the 25 % criterion",
+}
+
+
+@pytest.fixture(scope="module")
+def full(tmp_path_factory):
+    """The full reproduction, with report and figures, run once for the module."""
+    out = tmp_path_factory.mktemp("reproduce")
+    return reproduce(str(out), quick=False, workers=2)
+
+
+@pytest.mark.parametrize("claim_id", [c.id for c in cl.CLAIMS])
+def test_claim_within_tolerance(full, claim_id):
+    result = next(r for r in full.results if r.claim.id == claim_id)
+    if claim_id in KNOWN_GAPS:
+        assert not result.verdict.passed, f"claim {claim_id} holds now: drop it from KNOWN_GAPS"
+        pytest.xfail(KNOWN_GAPS[claim_id])
+    assert result.verdict.passed, f"{claim_id}: {result.to_json()}"
+
+
+def test_every_claim_is_judged_on_runs_that_took_place(full):
+    for run in full.runs.values():
+        assert run.ok, f"{run.run.key}: {run.error}"
+    for r in full.results:
+        assert r.verdict.simulated is not None, r.claim.id
+
+
+def test_report_and_figures_are_written(full):
+    text = Path(full.report).read_text(encoding="utf-8")
+    assert text.count("\n| ") >= len(cl.CLAIMS)
+    for r in full.results:
+        assert f"| {r.claim.id} | " in text
+    folder = Path(full.report).parent
+    assert set(full.figures) == {"position_step.png", "force_pi.png", "contour_error.png",
+                                 "insertion_map.png", "properties.png"}
+    for name in full.figures:
+        data = (folder / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, name
+
+
+def test_runs_are_deterministic(full):
+    """The same run again, in this process, gives the same trace as the worker did."""
+    for key in ("pi100_approach", "contour20", "insert_t+3.0_o1.0"):
+        again = run_one(full.runs[key].run)
+        first = full.runs[key].trace
+        assert again.outcome == full.runs[key].outcome
+        for column in ("t", "x", "y", "fy"):
+            np.testing.assert_array_equal(again.trace[column], first[column])
+
+
+def test_quick_subset_still_judges_every_claim():
+    quick_runs = cl.runs_for(cl.CLAIMS, quick=True)
+    full_runs = cl.runs_for(cl.CLAIMS, quick=False)
+    assert len(quick_runs) < len(full_runs)
+    for claim in cl.CLAIMS:
+        assert claim.runs(True), claim.id
+
+
+def test_quick_results_agree_with_the_full_run(full):
+    """--quick judges the same claims on smaller sweeps; the contour numbers stay close."""
+    quick = reproduce(None, quick=True, workers=2, claim_ids=["7", "12"])
+    by_id = {r.claim.id: r for r in full.results}
+    for r in quick.results:
+        assert r.verdict.passed == by_id[r.claim.id].verdict.passed
+        if r.claim.id.startswith("7"):
+            assert r.verdict.simulated == pytest.approx(by_id[r.claim.id].verdict.simulated, rel=0.05)
+
+
+# ---- the theory ------------------------------------------------------------------------------
+
+def test_position_step_rise_of_the_paper_loop():
+    assert theory.position_step_rise(11.0, 0.75) == pytest.approx(0.2542, abs=5e-4)
+    # a faster loop rises faster
+    assert theory.position_step_rise(22.0, 0.75) == pytest.approx(0.2542 / 2, abs=5e-4)
+
+
+def test_force_loop_model_is_the_compilers_stability_model():
+    from ctl_lang.compiler.stability import LoopModel, step_response
+
+    for delay in (0, 1):
+        for kp, ki in ((1.0, 11.0), (0.5, 5.5), (0.0, 5.5)):
+            law = ("PI", (kp, ki)) if kp else ("I", (ki,))
+            ours = theory.force_loop(kp=kp, ki=ki, compliance=1 / 3, force=15.0, duration=3.0, delay=delay)
+            theirs = step_response(*law, LoopModel(11.0, 0.75, 0.02, delay))
+            np.testing.assert_allclose(ours.force / 15.0, theirs[:len(ours.force)], atol=1e-9)
+
+
+def test_force_loop_against_a_moving_wall_and_a_disturbance():
+    moving = theory.force_loop(kp=1.0, ki=11.0, compliance=1 / 3, force=15.0, duration=6.0,
+                               wall_velocity=20.0)
+    assert 15.0 - moving.force[-1] == pytest.approx(20.0 / (11.0 / 3), rel=1e-3)  # eq. 16
+    pushed = theory.force_loop(kp=1.0, ki=11.0, compliance=1 / 3, force=15.0, duration=6.0,
+                               disturbance=50.0, disturbance_at=2.0, servo_stiffness=100.0)
+    after = pushed.force[pushed.t > 2.0]
+    assert np.max(np.abs(after - 15.0)) > 0.3  # the disturbance acts ...
+    assert abs(pushed.force[-1] - 15.0) < 1e-3  # ... and leaves no steady error (eq. 19)
+
+
+def test_rise_time_and_overshoot_measures():
+    t = np.linspace(0, 1, 101)
+    assert rise_time(t, t, 1.0) == pytest.approx(0.9)
+    assert rise_time(t, 2 * t, 1.0, t0=0.1) == pytest.approx(0.35)
+    assert math.isnan(rise_time(t, 0.5 * t, 1.0))
+    assert overshoot(np.array([0, 12.0, 10.0]), 10.0) == pytest.approx(0.2)
+    assert overshoot(np.array([0, 9.0]), 10.0) == 0.0
+
+
+# ---- runner and experiments ------------------------------------------------------------------
+
+def test_experiments_ship_as_package_data_and_are_ctl_programs():
+    from importlib import resources
+
+    names = sorted(p.name for p in resources.files("ctl_lang.reproduce.experiments").iterdir()
+                   if p.name.endswith(".ctl"))
+    assert len(names) == 7
+    used = sorted({r.program for r in cl.runs_for(cl.CLAIMS, quick=False)})
+    assert used == names
+    for name in names:
+        assert experiment_text(name).lstrip().startswith("#")
+
+
+def test_a_failing_run_fails_its_claim_not_the_report():
+    bad = Run("broken", "force_pi.ctl", (("no_such_param", "1 mm"),), task="pi_100")
+    data = run_all([bad], workers=1)["broken"]
+    assert not data.ok and "no_such_param" in data.error
+    verdict = cl.judge([cl.CLAIMS[1]], {"broken": data}, quick=False)[0].verdict
+    assert not verdict.passed and "did not take place" in verdict.note
+
+
+def test_duplicate_keys_with_different_runs_are_refused():
+    with pytest.raises(ValueError):
+        run_all([Run("a", "force_i.ctl"), Run("a", "force_i.ctl", (("gap", "1 mm"),))], workers=1)
+
+
+def test_parallel_and_serial_runs_agree():
+    runs = [cl._step_run(100), cl.I_STEP]
+    serial, parallel = run_all(runs, workers=1), run_all(runs, workers=2)
+    for key in serial:
+        np.testing.assert_array_equal(serial[key].trace["fy"], parallel[key].trace["fy"])
+
+
+def test_select_claims():
+    assert [c.id for c in select_claims(["5"])] == ["5a", "5b"]
+    with pytest.raises(KeyError):
+        select_claims(["99"])
+
+
+# ---- the command -----------------------------------------------------------------------------
+
+def _ctl(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "ctl_lang", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=300)
+
+
+def test_cli_json_and_exit_code(tmp_path):
+    proc = _ctl("reproduce", "--json", "--claims", "4,9", "--out", str(tmp_path / "r"), "--no-figures")
+    data = json.loads(proc.stdout)
+    ids = [c["id"] for c in data["claims"]]
+    assert ids == ["4", "9a", "9b"]
+    for c in data["claims"]:
+        assert set(c) >= {"id", "claim", "paper", "theory", "simulated", "rel_error", "tolerance", "pass"}
+    assert proc.returncode == (0 if all(c["pass"] for c in data["claims"]) else 1)
+    assert (tmp_path / "r" / "report.md").exists()
+
+
+def test_cli_exit_code_1_when_a_claim_fails(tmp_path):
+    if not KNOWN_GAPS:
+        pytest.skip("every claim holds")
+    gap = next(iter(KNOWN_GAPS))
+    proc = _ctl("reproduce", "--claims", gap, "--out", str(tmp_path), "--no-figures")
+    assert proc.returncode == 1
+    assert f"| {gap} |" in proc.stdout and "FAIL" in proc.stdout
+    assert f"failing: {gap}" in proc.stderr
+
+
+def test_cli_unknown_claim_is_a_usage_error(tmp_path):
+    proc = _ctl("reproduce", "--claims", "42", "--out", str(tmp_path))
+    assert proc.returncode == 2
+    assert "no claim 42" in proc.stderr and "Traceback" not in proc.stderr

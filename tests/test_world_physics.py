@@ -1,0 +1,286 @@
+# test_world_physics.py - the pymunk planar world driven directly with hand-written twists
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from ctl_lang.backends import Backend, BackendError, BackendOptions, Twist, load_backend
+from ctl_lang.backends.pymunk_world import PymunkBackend, loop_coefficients
+from ctl_lang.backends.worlds import STYLUS_RADIUS
+from ctl_lang.compiler.plan import RobotPlan, WorldPlan
+
+
+def make(world="wall", params=None, seed=0, **robot) -> PymunkBackend:
+    backend = PymunkBackend()
+    backend.reset(BackendOptions(RobotPlan(**robot), WorldPlan(name=world, params=params or {}), seed=seed))
+    return backend
+
+
+def hold_force(backend, force, ticks, law="PI", record=None):
+    """A 1-D force law along y in velocity form, normalised by the compliance (paper eq. 8, 11)."""
+    c = 1.0 / backend.stiffness[1]
+    T = backend.period
+    wp = 11.0
+    e_prev = 0.0
+    out = []
+    for _ in range(ticks):
+        st = backend.read()
+        e = force - st.wrench.fy
+        if law == "PI":
+            v = c * (wp * e + (e - e_prev) / T)
+        else:  # I, kb = 0.5 wp
+            v = c * 0.5 * wp * e
+        e_prev = e
+        backend.command(Twist(0.0, v, 0.0))
+        backend.step()
+        out.append(backend.read())
+    return out
+
+
+def t90(t, y, final):
+    i = int(np.argmax(y >= 0.9 * final))
+    return t[i - 1] + (0.9 * final - y[i - 1]) / (y[i] - y[i - 1]) * (t[i] - t[i - 1])
+
+
+def test_entry_point_gives_a_backend():
+    backend = load_backend("pymunk")
+    assert isinstance(backend, PymunkBackend)
+    assert isinstance(backend, Backend)
+    assert backend.space == "planar"
+
+
+def test_loop_coefficients_follow_a_ramp_with_the_lag_2_zeta_over_omega():
+    P, V = loop_coefficients(11.0, 0.75, 30.0)  # long after the start: steady ramp following
+    p = sum(a * b for a, b in zip(P, (0.0, 0.0, 0.0, 1.0)))
+    assert p == pytest.approx(30.0 - 2 * 0.75 / 11.0, abs=1e-9)
+    assert sum(a * b for a, b in zip(V, (0.0, 0.0, 0.0, 1.0))) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_position_step_has_the_second_order_rise_time():
+    # 1 kHz control so the commanded ramp (one period) is close to a step; compare with h(s)
+    backend = make(rate=1000.0, omega=11.0, zeta=0.75)
+    T, step = backend.period, 10.0
+    xs, ts = [0.0], [0.0]
+    for k in range(1500):
+        backend.command(Twist(step / T if k == 0 else 0.0, 0.0, 0.0))
+        backend.step()
+        st = backend.read()
+        ts.append(st.t)
+        xs.append(st.flange.x)
+    ts, xs = np.array(ts), np.array(xs)
+    h = signal.TransferFunction([121.0], [1.0, 2 * 0.75 * 11.0, 121.0])
+    fine = np.linspace(0.0, ts[-1], 30001)
+    u = np.clip(fine / T, 0.0, 1.0) * step
+    _, y, _ = signal.lsim(h, u, fine)
+    assert t90(ts, xs, step) == pytest.approx(t90(fine, y, step), rel=0.02)
+    assert np.max(np.abs(np.interp(ts, fine, y) - xs)) < 1e-3 * step  # the whole response
+    overshoot = xs.max() / step - 1.0
+    assert overshoot == pytest.approx(math.exp(-math.pi * 0.75 / math.sqrt(1 - 0.75 ** 2)), abs=0.003)
+    assert backend.read().pose.x == pytest.approx(step, abs=0.01)  # the tool followed the flange
+
+
+def test_free_space_tool_follows_the_commanded_twist():
+    backend = make()
+    twist = Twist(10.0, -5.0, 0.05)
+    for _ in range(150):
+        backend.command(twist)
+        backend.step()
+    st = backend.read()
+    lag = 2 * 0.75 / 11.0  # steady ramp lag of h(s)
+    assert st.twist.vx == pytest.approx(10.0, rel=1e-3)
+    assert st.twist.vy == pytest.approx(-5.0, rel=1e-3)
+    assert st.twist.wz == pytest.approx(0.05, rel=1e-3)
+    assert st.commanded.x == pytest.approx(30.0, abs=1e-9)
+    assert st.pose.x == pytest.approx(30.0 - 10.0 * lag, abs=0.01)
+    assert st.pose.y == pytest.approx(-15.0 + 5.0 * lag, abs=0.01)
+    assert abs(st.wrench.fx) < 0.05 and abs(st.wrench.fy) < 0.05  # free space: no force
+
+
+def test_static_contact_force_is_stiffness_times_flange_past_the_wall():
+    backend = make("wall", {"gap": 0.0})
+    for k in range(120):  # 0.4 s at 5 mm/s, then hold still
+        backend.command(Twist(0.0, 5.0 if k < 20 else 0.0, 0.0))
+        backend.step()
+    st = backend.read()
+    wall_contact = backend.world.surface_y - STYLUS_RADIUS
+    expected = backend.stiffness[1] * (st.flange.y - wall_contact)
+    assert st.flange.y == pytest.approx(2.0, abs=1e-3)
+    assert st.wrench.fy == pytest.approx(expected, rel=0.02)
+    assert st.wrench.fy == pytest.approx(6.25, rel=0.02)  # 2 mm / 0.32 mm/N
+    assert abs(st.wrench.fx) < 0.01
+    assert st.pose.y == pytest.approx(wall_contact, abs=0.02)  # the wall holds the tool
+
+
+def test_force_law_reaches_the_setpoint_against_the_wall():
+    backend = make("wall", {"gap": 2.0})
+    states = hold_force(backend, 10.0, 200)
+    assert states[-1].wrench.fy == pytest.approx(10.0, abs=0.01)
+
+
+def test_resolution_makes_bounded_limit_cycles():
+    k = 1 / 0.32
+    res = 0.1
+    quantised = make("wall", {"gap": 0.0}, resolution=res)
+    forces = np.array([s.wrench.fy for s in hold_force(quantised, 10.0, 500, law="I")[250:]])
+    ptp = forces.max() - forces.min()
+    assert 0.3 * k * res < ptp <= 1.05 * k * res  # a limit cycle, bounded by k0*dx (eq. 21)
+    assert forces.mean() == pytest.approx(10.0, abs=k * res)
+    ys = [s.pose.y for s in hold_force(quantised, 10.0, 5, law="I")]
+    assert all(abs(y / res - round(y / res)) < 1e-9 for y in ys)  # reported pose is quantised
+    exact = make("wall", {"gap": 0.0})
+    forces = np.array([s.wrench.fy for s in hold_force(exact, 10.0, 500, law="I")[250:]])
+    assert forces.max() - forces.min() < 0.01 * k * res  # no resolution: no limit cycle
+
+
+def test_noise_is_reproducible_per_seed():
+    def readings(seed):
+        backend = make(noise=0.5, seed=seed)
+        out = []
+        for _ in range(300):
+            backend.command(Twist(0.0, 0.0, 0.0))
+            backend.step()
+            out.append(backend.read().wrench)
+        return np.array(out)
+
+    a, b, c = readings(1), readings(1), readings(2)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+    assert a[:, 0].std() == pytest.approx(0.5, rel=0.15)
+    assert a[:, 1].std() == pytest.approx(0.5, rel=0.15)
+    assert abs(a[:, 1].mean()) < 0.1
+    assert np.all(a[:, 2] == a[0, 2])  # the torque carries no noise
+
+
+def test_moving_wall_moves_and_pushes_the_tool():
+    toward = make("wall", {"gap": 2.0, "velocity": -5.0})
+    for _ in range(50):  # hold still for 1 s: the wall comes 5 mm closer
+        toward.command(Twist(0.0, 0.0, 0.0))
+        toward.step()
+    assert toward.workpiece_offset() == pytest.approx((0.0, -5.0), abs=1e-9)
+    assert toward.read().wrench.fy == pytest.approx(toward.stiffness[1] * 3.0, rel=0.02)
+    away = make("wall", {"gap": 0.0, "velocity": 4.0})
+    for _ in range(25):
+        away.command(Twist(0.0, 0.0, 0.0))
+        away.step()
+    assert away.workpiece_offset() == pytest.approx((0.0, 2.0), abs=1e-9)
+    assert abs(away.read().wrench.fy) < 1e-6
+
+
+def test_force_law_on_a_receding_wall_lags_by_v0_over_K_vx():
+    backend = make("wall", {"gap": 1.0, "velocity": 1.0})
+    states = hold_force(backend, 10.0, 500)  # PI with ki = wp: K_vx = c * wp
+    error = 10.0 - np.mean([s.wrench.fy for s in states[-100:]])
+    assert error == pytest.approx(1.0 / (0.32 * 11.0), rel=0.02)  # paper eq. (5)
+
+
+def test_moving_contour_comes_at_the_tool():
+    backend = make("contour", {"gap": 0.0, "velocity": -2.0})
+    for _ in range(50):
+        backend.command(Twist(0.0, 0.0, 0.0))
+        backend.step()
+    assert backend.workpiece_offset() == pytest.approx((0.0, -2.0))
+    st = backend.read()
+    assert st.wrench.fy == pytest.approx(2.0 / 0.32, rel=0.02)
+    assert st.pose.y == pytest.approx(-2.0, abs=0.02)  # pushed back with the plate
+
+
+def test_actuation_disturbance_shifts_the_loop_by_force_over_servo_stiffness():
+    backend = make("wall", {"gap": 0.0, "disturbance": 20.0, "disturbance_at": 1.0, "servo_stiffness": 50.0})
+    for k in range(150):
+        backend.command(Twist(0.0, 5.0 if k < 20 else 0.0, 0.0))
+        backend.step()
+        if k == 49:
+            before = backend.read().wrench.fy
+    after = backend.read().wrench.fy
+    assert after - before == pytest.approx(backend.stiffness[1] * 20.0 / 50.0, rel=0.02)
+    # closed force loop: no steady error for a step disturbance (paper eq. 19)
+    backend = make("wall", {"gap": 1.0, "disturbance": 20.0, "disturbance_at": 2.0})
+    states = hold_force(backend, 10.0, 250)
+    peak = max(abs(s.wrench.fy - 10.0) for s in states[100:])
+    assert 0.05 < peak < backend.stiffness[1] * 20.0 / 100.0
+    assert states[-1].wrench.fy == pytest.approx(10.0, abs=0.01)
+
+
+def _insert(backend, ticks, speed=5.0, lateral=True):
+    c = backend.stiffness
+    for _ in range(ticks):
+        st = backend.read()
+        fx, fy, mz = st.wrench
+        ca, sa = math.cos(st.pose.az), math.sin(st.pose.az)
+        # comply sideways and in rotation (force 0 in x and az of the tool), push along tool y
+        vx = -8.3 * (ca * fx + sa * fy) / c[0] if lateral else 0.0
+        w = -8.3 * mz / c[2] if lateral else 0.0
+        backend.command(Twist(ca * vx - sa * speed, sa * vx + ca * speed, w))
+        backend.step()
+    return backend.read()
+
+
+@pytest.mark.parametrize("offset", [0.0, 1.0])
+def test_straight_peg_slides_into_the_hole(offset):
+    backend = make("insertion", {"offset": offset}, compliance={"x": 0.2, "y": 0.2, "az": 1e-4})
+    world = backend.world
+    assert world.hole_width == pytest.approx(30.1)
+    assert backend.insertion_depth() == pytest.approx(-world.mouth_y, abs=1e-9)  # above the hole
+    _insert(backend, 400)  # 8 s at 5 mm/s: 5 mm to the mouth, then 35 mm in
+    assert backend.insertion_depth() == pytest.approx(35.0 - 5 * 2 * 0.75 / 11.0, abs=0.2)
+    st = _insert(backend, 150)  # on to the bottom and pressing it
+    assert backend.insertion_depth() == pytest.approx(40.0, abs=0.05)
+    assert st.wrench.fy > 5.0
+    assert abs(backend.tool_pose().x) <= 0.05 + 1e-3  # inside the clearance
+
+
+def test_passive_compliance_inserts_a_small_tilt_and_a_large_one_jams():
+    # no comply law at all: the remote-centre compliance at the tip copes with 3 deg, not 6 deg
+    def push(tilt):
+        backend = make("insertion", {"tilt": math.radians(tilt), "offset": 1.0},
+                       compliance={"x": 0.2, "y": 0.2, "az": 1e-4})
+        st = _insert(backend, 500, lateral=False)
+        return backend.insertion_depth(), st.wrench.fy
+
+    depth, _ = push(3.0)
+    assert depth > 39.9
+    depth, fy = push(6.0)
+    assert depth < 5.0 and fy > 100.0
+
+
+def test_non_finite_twist_raises_a_backend_error():
+    backend = make()
+    for bad in (Twist(math.nan, 0.0, 0.0), Twist(0.0, math.inf, 0.0), Twist(0.0, 0.0, -math.inf)):
+        with pytest.raises(BackendError, match="non-finite"):
+            backend.command(bad)
+    backend.step()  # the robot still runs with the last good command
+    assert backend.read().t == pytest.approx(0.02)
+
+
+def test_close_twice_is_safe_and_a_closed_backend_refuses_to_step():
+    backend = make()
+    backend.close()
+    backend.close()
+    with pytest.raises(BackendError):
+        backend.step()
+    with pytest.raises(BackendError):
+        PymunkBackend().read()
+
+
+def test_bad_robot_settings_are_backend_errors():
+    with pytest.raises(BackendError, match="compliance"):
+        make(compliance={"x": 0.0, "y": 0.32, "az": 1e-4})
+    with pytest.raises(BackendError, match="position loop"):
+        make(omega=0.0)
+
+
+def test_substep_rate_is_an_option():
+    backend = PymunkBackend()
+    backend.reset(BackendOptions(RobotPlan(), WorldPlan(name="wall"), extra={"substep_rate": 1000.0}))
+    assert backend.substeps == 20
+    assert make().substeps == 40
+
+
+def test_fast_and_public_pymunk_paths_agree():
+    def run(fast):
+        backend = PymunkBackend(fast=fast)
+        backend.reset(BackendOptions(RobotPlan(), WorldPlan(name="wall", params={"gap": 1.0})))
+        return [s.wrench.fy for s in hold_force(backend, 10.0, 60)]
+
+    assert run(True) == pytest.approx(run(False), abs=1e-9)
