@@ -130,7 +130,8 @@ def test_any_layout_formats_to_one_text(tree, data):
     once = format_source(layout)
     assert parse(once) == tree
     assert format_source(once) == once  # idempotent, comments included
-    assert all(c in once for c in re.findall(r"#[^\n]*", layout) if not c.startswith('#{ x: "y'))
+    outside_strings = re.sub(r'"[^"\n]*"', '""', layout)  # a `#` inside a string is no comment
+    assert all(c in once for c in re.findall(r"#[^\n]*", outside_strings) if not c.startswith('#{ x: "y'))
 
 
 # ---- mutations ---------------------------------------------------------------------------------

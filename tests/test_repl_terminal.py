@@ -75,7 +75,7 @@ def test_a_person_types_a_multi_line_move_and_uses_completion(repl, tmp_path):
 def test_an_error_shows_the_caret_and_the_session_goes_on(repl):
     child = repl
     child.sendline("param p = 10 mm/s 3")
-    child.expect(r"<in 1>:1:18: unexpected `3`")
+    child.expect(r"<in 1>:1:19: unexpected `3`")
     child.expect(r"\^")
     child.expect("ctl>")
     child.sendline("param p = 10 mm/s")
@@ -83,3 +83,21 @@ def test_an_error_shows_the_caret_and_the_session_goes_on(repl):
     child.expect("ctl>")
     child.sendline(":quit")
     child.expect(pexpect.EOF)
+
+
+def test_ctrl_c_during_a_move_stops_it_safely_and_returns_to_the_prompt(repl):
+    child = repl
+    child.sendline("frame f { origin at tool orientation fixed to tool }")
+    child.expect("frame f defined")
+    child.sendline("move compliantly in f { x: velocity 5 mm/s  y: force 10 N  az: velocity 0 rad/s }"
+                   " until time > 100000 s")
+    child.expect("running:")  # the status line of a move that takes a while
+    child.send("\x03")
+    child.expect(r"\[2\] move → safe stop: interrupted \(Ctrl-C\)")
+    child.expect("ctl>")
+    child.sendline(":state")
+    child.expect(r"since the start state: 1 execution")  # the stopped move moved the world
+    child.expect("ctl>")
+    child.sendline(":quit")
+    child.expect(pexpect.EOF)
+

@@ -148,7 +148,12 @@ def test_is_complete_for_the_repl():
 
 def test_too_deep_nesting_is_an_error_not_a_crash():
     d = syntax_error("param a = " + "-" * 5000 + "1 mm")
-    assert d.message == "the program is nested too deeply to be read"
+    assert d.message == "the program is nested too deeply to be read (more than 200 levels)"
+    assert (d.line, d.col) == (1, 11 + 5000 - 201)  # the innermost minus past the limit
+    # nesting within the limit is fine, and so are long flat expressions
+    from ctl_lang.syntax import parse
+    parse("param a = " + "-" * 150 + "1 mm")
+    parse("param a = " + " + ".join(["1 mm"] * 150))
 
 
 def test_every_node_class_has_a_docstring_and_a_span():

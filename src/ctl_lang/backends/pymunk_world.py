@@ -52,9 +52,8 @@ __all__ = ["PymunkBackend", "loop_coefficients"]
 # The compliance springs are long springs anchored far away on the flange so that each acts along
 # one flange axis only: its sideways stiffness is tension/length, negligible at this length.
 _SPRING_ARM = 1.0e6  # mm
-# Contacts: allowed overlap and how fast overlap is removed (a time constant of 5 ms; pymunk's
-# default is tuned for 60 Hz games and for pixels, far too loose for a 0.1 mm clearance).
-_SLOP = 1.0e-2  # mm
+# Contacts: overlap beyond the world's contact_slop is removed with a time constant of 5 ms
+# (pymunk's default is tuned for 60 Hz games in pixels).
 _BIAS = math.exp(-200.0)
 
 
@@ -184,6 +183,12 @@ class PymunkBackend:
                 self._first = False
             self._p, self._v = rows[-2], rows[-1]
         self._xd = (xd[0] + r[0] * T, xd[1] + r[1] * T, xd[2] + r[2] * T)
+        if self._settle_target:
+            vx, vy = self._tool.velocity
+            if vx * vx + vy * vy > 1.0:  # sliding (faster than 1 mm/s)
+                self._tool.each_arbiter(self._note_contact)
+                if self._deepest is not None:
+                    self._keep_contact()
         self._tick += 1
         self._state = self._measure()
 
@@ -268,16 +273,10 @@ class PymunkBackend:
         self._c = (2 * zt * math.sqrt(k[0] * self._mass), 2 * zt * math.sqrt(k[1] * self._mass),
                    2 * zt * math.sqrt(k[2] * self._inertia))
 
-    def _pymunk_damping(self, c: float, m: float) -> float:
-        """pymunk damps a spring implicitly (v *= exp(-c dt/m) per step); this value makes the
-        velocity lost per step c·dt/m, the explicit rate the sensor model uses."""
-        x = c * self._dt / m
-        return -math.log(1.0 - x) * m / self._dt if x < 0.9 else c
-
     def _build_space(self, world: World, opts: dict) -> None:
         space = pymunk.Space()
         space.iterations = 10
-        space.collision_slop = _SLOP
+        space.collision_slop = world.contact_slop
         space.collision_bias = _BIAS
         start = world.start
         # The workpiece is static in pymunk. A moving workpiece (constant velocity along the
@@ -290,7 +289,12 @@ class PymunkBackend:
         self._wp_vel = (world.velocity * ax, world.velocity * ay)
         self._minus_wp_vel = (-self._wp_vel[0], -self._wp_vel[1], 0.0)
         shapes = []
-        for chain in world.chains:
+        for centre, radius in world.discs:
+            disc = pymunk.Circle(body, radius, centre)
+            disc.friction = world.friction
+            disc.elasticity = 0.0
+            shapes.append(disc)
+        for chain in world.collision_chains():
             closed = len(chain) > 2 and chain[0] == chain[-1]
             pts = list(chain[:-1]) if closed else list(chain)
             n = len(pts)
@@ -322,12 +326,19 @@ class PymunkBackend:
         kx, ky, kaz = self._k
         cx, cy, caz = self._c
         L = _SPRING_ARM
+        # pymunk damps each spring exactly (the relative velocity decays as exp(-c dt / m)), so
+        # the nominal damping goes in as it is
         springs = [
-            pymunk.DampedSpring(flange, tool, (-L, 0.0), (0.0, 0.0), L, kx, self._pymunk_damping(cx, self._mass)),
-            pymunk.DampedSpring(flange, tool, (0.0, -L), (0.0, 0.0), L, ky, self._pymunk_damping(cy, self._mass)),
-            pymunk.DampedRotarySpring(flange, tool, 0.0, kaz, self._pymunk_damping(caz, self._inertia)),
+            pymunk.DampedSpring(flange, tool, (-L, 0.0), (0.0, 0.0), L, kx, cx),
+            pymunk.DampedSpring(flange, tool, (0.0, -L), (0.0, 0.0), L, ky, cy),
+            pymunk.DampedRotarySpring(flange, tool, 0.0, kaz, caz),
         ]
         space.add(tool, shape, flange, *springs)
+        self._tool_shape = shape
+        self._deepest = None
+        # only for a round tool: a polygon's sliding contacts are flat, and a peg in a hole must
+        # not be pushed into both walls
+        self._settle_target = 0.25 * world.contact_slop if world.tool.kind == "circle" else 0.0
         self._space, self._tool, self._flange, self._workpiece = space, tool, flange, body
         self._p = [start.x, start.y, start.az]
         self._v = [0.0, 0.0, 0.0]
@@ -339,6 +350,33 @@ class PymunkBackend:
         d = params.get("disturbance", 0.0) / params.get("servo_stiffness", 100.0)
         self._dist_offset = (d * ax, d * ay) if d else None
         self._dist_at = params.get("disturbance_at", 0.0)
+
+    # ---- staying in contact on curves ------------------------------------------------------------
+
+    def _note_contact(self, arbiter: pymunk.Arbiter) -> None:
+        points = arbiter.contact_point_set
+        if not points.points:
+            return
+        overlap = -min(p.distance for p in points.points)
+        if self._deepest is None or overlap > self._deepest[0]:
+            sign = 1.0 if arbiter.shapes[0] is self._tool_shape else -1.0  # normal: first -> second
+            self._deepest = (overlap, sign * points.normal.x, sign * points.normal.y)
+
+    def _keep_contact(self) -> None:
+        """Keep a sliding stylus overlapping its contact by a quarter of the slop.
+
+        A contact solver steps in straight lines, so a tool sliding round a convex curve drifts
+        outwards by (v·dt)²/2R per substep. pymunk only pushes overlap out, never in, so the
+        overlap shrinks until the contact is lost for one substep; the spring then throws the
+        light tool into the surface and the sensor shows a jolt. Topping the overlap up once a
+        period (a shift of micrometres, velocity untouched) keeps the contact continuous.
+        """
+        overlap, nx, ny = self._deepest
+        self._deepest = None
+        deficit = self._settle_target - overlap
+        if deficit > 0:
+            x, y = self._tool.position
+            self._tool.position = (x + deficit * nx, y + deficit * ny)
 
     # ---- the quantised loop ----------------------------------------------------------------------
 

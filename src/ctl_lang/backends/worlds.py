@@ -147,6 +147,8 @@ class World:
 
     ``chains`` are polylines in world coordinates (a chain whose last point equals its first is
     closed); ``params`` holds every parameter with defaults filled in (canonical units).
+    ``discs`` are solid circles ``(centre, radius)``: a physics engine may model a convex arc by
+    one exactly instead of by straight pieces (see :meth:`collision_chains`).
     """
 
     name: str
@@ -155,6 +157,15 @@ class World:
     chains: tuple[tuple[Point, ...], ...]
     params: Mapping[str, float] = field(default_factory=dict)
     source: Optional[str] = None  # the TOML file of a user world
+    discs: tuple[tuple[Point, float], ...] = ()
+    # how far shapes may overlap before contacts push them apart (mm): room for a tool sliding
+    # round a curve, whose straight steps drift it outwards, to stay in contact
+    contact_slop: float = 0.05
+    solid_chains: Optional[tuple[tuple[Point, ...], ...]] = None
+
+    def collision_chains(self) -> tuple[tuple[Point, ...], ...]:
+        """The polylines to collide with: ``chains`` less the parts that ``discs`` stand for."""
+        return self.chains if self.solid_chains is None else self.solid_chains
 
     @property
     def friction(self) -> float:
@@ -349,7 +360,17 @@ def contour(**params: float) -> ContourWorld:
     # one closed chain: the traced edge, extended backwards past the start and past the end by a
     # margin, closed along x = -margin far from anything the stylus touches
     chain = [(-margin, y0)] + world.edge_path() + [(-margin, end[1]), (-margin, y0)]
+    # For collisions the convex arcs are exact discs: a stylus sliding round the corners between
+    # straight pieces drifts off them a little at each corner (the step is straight, the path
+    # round) and, once clear, falls back with a jolt; a disc has no corners. The discs' far halves
+    # lie inside the plate. The concave arc keeps its 1-degree pieces: there the drift is into
+    # the surface, which the contact solver pushes back out smoothly.
+    convex = [pc for pc in pieces if pc.kind == "arc" and pc.sweep > 0]
+    concave = [pc for pc in pieces if pc.kind == "arc" and pc.sweep < 0]
+    back = (pt, end, (-margin, end[1]), (-margin, y0), (straight, y0))
+    concave_chain = (concave[0].p0, *_arc_points(concave[0].centre, r, concave[0].angle0, concave[0].sweep))
     return ContourWorld("contour", Pose(0.0, 0.0, 0.0), _stylus(), (tuple(chain),), p,
+                        discs=tuple((pc.centre, r) for pc in convex), solid_chains=(back, concave_chain),
                         pieces=tuple(pieces), radius=r)
 
 
@@ -380,6 +401,7 @@ def insertion(**params: float) -> InsertionWorld:
     y_start = -0.5 * w * abs(math.sin(p["tilt"]))
     return InsertionWorld("insertion", Pose(p["offset"], y_start, p["tilt"]),
                           ToolShape("polygon", radius=rounding, points=points), (tuple(chain),), p,
+                          contact_slop=max(1e-4, min(0.005, 0.05 * p["clearance"])),  # << clearance
                           mouth_y=mouth, hole_width=2 * hw, hole_depth=depth)
 
 

@@ -20,6 +20,8 @@ Measurements (DESIGN.md §2), all in canonical units:
 
 A line with ``for D`` fires when its condition has been true at every tick for at least ``D``
 (from the first tick it was seen true). The first line in source order that fires wins.
+Comparisons of ``time`` with a constant treat times within 1 ns as equal, so that the float
+noise of ``t − t_start`` does not move ``time >= 1 s`` to the next tick.
 """
 
 from __future__ import annotations
@@ -73,6 +75,8 @@ def _operand(node: ast.Node, S: list) -> tuple[str, object]:
     return "fn", (lambda: f(S[SLOT_TIME], measure))
 
 
+_TIME_EPS = 1e-9
+
 _OPS = {
     "<": lambda a, b: a < b, ">": lambda a, b: a > b,
     "<=": lambda a, b: a <= b, ">=": lambda a, b: a >= b,
@@ -84,6 +88,8 @@ def _compare(op: str, left, right, S: list) -> Thunk:
     # the common shapes get a closure with the operation written out (no extra call per tick)
     if lk == "slot" and rk == "const":
         i, c = lv, rv
+        if i == SLOT_TIME:  # times within 1 ns are equal: `time >= 1 s` fires on the 1 s tick
+            c = c + _TIME_EPS if op in (">", "<=") else c - _TIME_EPS
         if op == ">":
             return lambda: S[i] > c
         if op == "<":
@@ -118,38 +124,54 @@ class UntilSet:
     """The `until` lines of one move, ready to be checked once per tick.
 
     ``check()`` returns the index of the first line (in source order) that fires at this tick,
-    or -1. ``since[i]`` is the move time at which line i's condition became true (for ``for``).
+    or -1. Lines are tried in order and the search stops at the first that fires: the move ends
+    there, so the timers of the lines after it no longer matter.
     """
 
-    __slots__ = ("conds", "durations", "since", "n", "S")
+    __slots__ = ("lines", "check", "S")
 
     def __init__(self, lines: Sequence, S: list) -> None:
         self.S = S
-        self.conds = [compile_cond(u.cond, S) for u in lines]
-        self.durations = [float(u.duration or 0.0) for u in lines]
-        self.since: list = [None] * len(lines)
-        self.n = len(lines)
+        self.lines = [_line(compile_cond(u.cond, S), float(u.duration or 0.0), S) for u in lines]
+        self.check = _chain(self.lines)
 
-    def reset(self) -> None:
-        self.since = [None] * self.n
 
-    def check(self) -> int:
-        t = self.S[SLOT_TIME]
-        since = self.since
-        durations = self.durations
-        fired = -1
-        for i, cond in enumerate(self.conds):
-            if cond():
-                d = durations[i]
-                if d <= 0.0:
-                    if fired < 0:
-                        fired = i
-                    continue
-                t0 = since[i]
-                if t0 is None:
-                    since[i] = t0 = t
-                if fired < 0 and t - t0 >= d - 1e-9:
-                    fired = i
-            else:
-                since[i] = None
-        return fired
+def _line(cond: Thunk, duration: float, S: list) -> Thunk:
+    """One line as a closure: its condition, or its condition held for ``duration``."""
+    if duration <= 0.0:
+        return cond
+    since = None
+    hold = duration - 1e-9
+
+    def held() -> bool:
+        nonlocal since
+        if cond():
+            if since is None:
+                since = S[SLOT_TIME]
+            return S[SLOT_TIME] - since >= hold
+        since = None
+        return False
+    return held
+
+
+def _chain(lines: list) -> Callable[[], int]:
+    """``() -> index of the first line that fires, or -1``, unrolled for the usual 1-3 lines."""
+    n = len(lines)
+    if n == 0:
+        return lambda: -1
+    if n == 1:
+        a, = lines
+        return lambda: 0 if a() else -1
+    if n == 2:
+        a, b = lines
+        return lambda: 0 if a() else (1 if b() else -1)
+    if n == 3:
+        a, b, c = lines
+        return lambda: 0 if a() else (1 if b() else (2 if c() else -1))
+
+    def check() -> int:
+        for i, line in enumerate(lines):
+            if line():
+                return i
+        return -1
+    return check

@@ -44,10 +44,10 @@ from ..backends.base import BackendOptions, Twist
 from ..errors import CtlRuntimeError, Diagnostic
 from ..expr import compile_expr
 from . import conditions as C
-from .laws import make_force_law, make_track_law
+from .laws import PILaw, make_force_law, make_track_law
 from .supervise import BackendHang, Fault, Limits, Watchdog, default_watchdog, nonfinite_fields
 from .tracking import make_estimator
-from .trace import Trace, TraceWriter
+from .trace import BLOCK, Trace, TraceWriter
 
 __all__ = ["execute", "RunResult", "MoveResult", "Carry", "EXIT_CODES"]
 
@@ -209,7 +209,8 @@ class _Runner:
             message = "safe stop: " + message
             self._safe_stop(message)
         trace = self.trace.finish()
-        sim = (self.last[0] - self.t_first) if self.last and self.t_first is not None else 0.0
+        last = self.last or self._last_row()
+        sim = (last[0] - self.t_first) if last and self.t_first is not None else 0.0
         return RunResult(outcome, message, self.moves, trace, cause, self.carry,
                          wall_time=time.perf_counter() - wall0, sim_time=sim)
 
@@ -241,7 +242,7 @@ class _Runner:
     _current = None
 
     def _result(self, index, move, t0, fired, outcome, message) -> MoveResult:
-        last = self.last or (t0, _nan, _nan, _nan, _nan, _nan, _nan)
+        last = self.last or self._last_row() or (t0, _nan, _nan, _nan, _nan, _nan, _nan)
         final = {"fx": last[4], "fy": last[5], "mz": last[6], "x": last[1], "y": last[2],
                  "az": last[3]}
         line = move.until[fired] if fired is not None else None
@@ -252,7 +253,7 @@ class _Runner:
     def _run_move(self, index: int, move) -> MoveResult:
         backend, S, T, carry = self.backend, self.S, self.period, self.carry
         read, command, step = backend.read, backend.command, backend.step
-        wd, lim, trace_append = self.watchdog, self.limits, self.trace.append
+        wd, lim, trace = self.watchdog, self.limits, self.trace
         perf = time.perf_counter
         cos, sin, hypot = math.cos, math.sin, math.hypot
         dirs = move.directions
@@ -260,17 +261,18 @@ class _Runner:
             if d not in dirs:
                 raise CtlRuntimeError(Diagnostic(f"direction `{d}` is not specified in this move",
                                                  move.line, move.col, self.plan.source))
-        until = C.UntilSet(move.until, S)
-        check = until.check
+        self.last = None
+        check = C.UntilSet(move.until, S).check
+        need_disp = _uses(move, "displacement")
         SP = [_nan, _nan, _nan]
         self._laws = {}
-        outs = [self._direction(move, d, i, SP) for i, d in enumerate(_DIRS)]
-        out_x, out_y, out_az = outs
+        out_x, out_y, out_az = (self._direction(move, d, i, SP) for i, d in enumerate(_DIRS))
         ff_task, ff_world = _feedforward(move)
         frame = move.frame
         origin_tool = frame.origin != "world"
         ox0, oy0 = (frame.origin_point or (0.0, 0.0)) if not origin_tool else (0.0, 0.0)
-        orient = frame.orientation
+        tracked = frame.orientation == "tracked"
+        follow_tool = frame.orientation == "tool"
         constrain_tool = "tool" in move.constraints
         constrain_frame = "frame" in move.constraints
         fmax2, tmax, vmax2 = lim.force2, lim.torque, lim.velocity2
@@ -278,14 +280,17 @@ class _Runner:
         mi, line = index, move.line
         t_limit = math.inf if self.max_time is None else self.max_time
         progress, next_progress = self.progress, perf() + 0.1
-        tracked = orient == "tracked"
         # the frame of the first tick is decided at the first reading (it needs the tool pose)
         tfaz = None
         if tracked and carry.frame == frame.name and carry.frame_az is not None:
             tfaz = carry.frame_az
-        if orient == "world":
+        if frame.orientation == "world":
             tfaz = float(frame.angle or 0.0)
-        frozen_az = None
+        turning = tracked and not constrain_frame  # the frame's orientation integrates its twist
+        if constrain_frame:
+            follow_tool = False
+        rows = trace.rows
+        append = rows.append
         t0 = None
         dist = dx = dy = 0.0
         lox = loy = lpx = lpy = paz0 = 0.0
@@ -294,15 +299,13 @@ class _Runner:
             wd.beat = perf()
             try:
                 st = read()
-            except (Exception,) as exc:
+            except Exception as exc:
                 raise Fault("backend error", f"the backend failed in read(): {_describe(exc)}") from None
-            t = st[0]
-            px, py, paz = st[1]
-            wvx, wvy, wwz = st[2]
-            wfx, wfy, wmz = st[3]
+            t, (px, py, paz), (wvx, wvy, wwz), (wfx, wfy, wmz), cmd = st[:5]
             chk = t + px + py + paz + wvx + wvy + wwz + wfx + wfy + wmz
             if chk - chk != 0.0:  # nan or inf somewhere in the reading
                 bad = nonfinite_fields((t, px, py, paz, wvx, wvy, wwz, wfx, wfy, wmz))
+                self.last = (t, px, py, paz, wfx, wfy, wmz)
                 raise Fault("non-finite reading", f"non-finite reading from the backend: "
                             f"{', '.join(bad)} at t = {t if math.isfinite(t) else self._t_guess():.3f} s")
             if wfx * wfx + wfy * wfy > fmax2 or abs(wmz) > tmax or wvx * wvx + wvy * wvy > vmax2:
@@ -317,15 +320,13 @@ class _Runner:
                 self._current = (index, move, t0)
                 if tfaz is None:
                     tfaz = paz
-                if constrain_frame:
-                    frozen_az = tfaz
                 lpx, lpy, paz0 = px, py, paz
                 lox, loy = (px, py) if origin_tool else (ox0, oy0)
             if t > t_limit:
                 self.last = (t, px, py, paz, wfx, wfy, wmz)
                 raise Fault("time limit", f"the run went beyond its time limit of {t_limit:g} s")
             # 2. the task frame and the measurements in it
-            if orient == "tool" and frozen_az is None:
+            if follow_tool:
                 tfaz = paz
             c = cos(tfaz)
             s = sin(tfaz)
@@ -341,12 +342,14 @@ class _Runner:
             voy = wvy - wwz * rx
             mvx = c * vox + s * voy
             mvy = c * voy - s * vox
-            ddx, ddy = px - lpx, py - lpy
-            dx += c * ddx + s * ddy
-            dy += c * ddy - s * ddx
+            if need_disp:
+                ddx, ddy = px - lpx, py - lpy
+                dx += c * ddx + s * ddy
+                dy += c * ddy - s * ddx
+                lpx, lpy = px, py
             dist += hypot(ox - lox, oy - loy)
-            lpx, lpy, lox, loy = px, py, ox, oy
-            tm = round(t - t0, 9)  # so that `time >= 1 s` fires on the tick at 1 s, float noise aside
+            lox, loy = ox, oy
+            tm = t - t0
             S[0:14] = (tm, dist, fx, fy, mz, mvx, mvy, wwz, px, py, paz, dx, dy, paz - paz0)
             # 3. the directions
             ux = out_x(tm)
@@ -363,7 +366,7 @@ class _Runner:
                 fw = ff_world[2](tm, None)
                 tool_w += fw
                 frame_w += fw
-            if tracked and frozen_az is None and frame_w != 0.0:
+            if turning and frame_w != 0.0:
                 # the frame turns during the coming period while the twist sent is held: express
                 # the twist with the frame's orientation at the middle of the period
                 mid = tfaz + 0.5 * T * frame_w
@@ -389,14 +392,12 @@ class _Runner:
             except Exception as exc:
                 raise Fault("backend error", f"the backend failed in command(): {_describe(exc)}") from None
             row_az = tfaz
-            if tracked and frozen_az is None:
+            if turning:
                 tfaz += frame_w * T
             # 6. until, 7. trace
             fired = check()
-            cmd = st[4]
-            trace_append((t, mi, line, px, py, paz, ox, oy, row_az, fx, fy, mz, ux, uy, tool_w,
-                          mvx, mvy, wwz, SP[0], SP[1], SP[2], S[14], dist, cmd[0], cmd[1], cmd[2]))
-            self.last = (t, px, py, paz, fx, fy, mz)
+            append((t, mi, line, px, py, paz, ox, oy, row_az, fx, fy, mz, ux, uy, tool_w,
+                    mvx, mvy, wwz, SP[0], SP[1], SP[2], S[14], dist, cmd[0], cmd[1], cmd[2]))
             if fired >= 0:
                 break
             try:
@@ -406,15 +407,21 @@ class _Runner:
             if wd.fired:  # the non-preemptive watchdog (no signal possible here)
                 raise BackendHang(f"the backend did not answer within {wd.timeout:g} s")
             ticks += 1
-            if progress is not None and not ticks & 63 and perf() > next_progress:
-                next_progress = perf() + 0.1
-                progress(t, mi)
+            if not ticks & 63:
+                if len(rows) >= BLOCK:
+                    trace.pack()
+                    rows = trace.rows
+                    append = rows.append
+                if progress is not None and perf() > next_progress:
+                    next_progress = perf() + 0.1
+                    progress(t, mi)
         # the move ended at this tick
         wd.beat = 0.0
+        self.last = (t, px, py, paz, fx, fy, mz)
         u = move.until[fired]
         outcome = u.outcome
         message = u.message if outcome == "fail" else None
-        self.trace.mark(f"{outcome}@{u.line}")
+        trace.mark(f"{outcome}@{u.line}")
         carry.frame = frame.name
         carry.frame_az = tfaz if tracked else None
         carry.laws = {d: law for d, law in self._laws.items()}
@@ -427,7 +434,16 @@ class _Runner:
         return result
 
     def _t_guess(self) -> float:
-        return self.last[0] if self.last else 0.0
+        last = self.last or self._last_row()
+        return last[0] if last else 0.0
+
+    def _last_row(self):
+        """(t, x, y, az, fx, fy, mz) of the last trace row, or None (a stop between readings)."""
+        rows = self.trace.rows
+        if rows:
+            r = rows[-1]
+            return (r[0], r[3], r[4], r[5], r[9], r[10], r[11])
+        return None
 
     _laws: dict = {}
 
@@ -456,6 +472,15 @@ class _Runner:
             update = law.update
             if isinstance(setpoint, float):
                 SP[i] = fd = setpoint
+                if type(law) is PILaw:  # the common case, written out: no method call per tick
+                    a, b = law.a, law.b
+
+                    def pi(tm):
+                        e = fd - S[slot]
+                        v = a * (e - law.e_prev) + b * e
+                        law.e_prev = e
+                        return v
+                    return pi
                 return lambda tm: update(fd - S[slot], S[slot])
             f = setpoint
 
@@ -483,6 +508,13 @@ class _Runner:
             return track
         raise CtlRuntimeError(Diagnostic(f"unknown mode {plan.mode!r} for `{d}`", move.line,
                                          move.col, self.plan.source))
+
+
+def _uses(move, quantity: str) -> bool:
+    """Whether any `until` line of the move measures ``quantity`` (costly ones are skipped)."""
+    from ..syntax import ast
+    return any(isinstance(n, ast.Measure) and n.quantity == quantity
+               for u in move.until for n in ast.walk(u.cond))
 
 
 def _setpoint(plan):

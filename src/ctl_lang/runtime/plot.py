@@ -55,7 +55,7 @@ def plot_run(result, path: str, plan=None, *, backend=None, base_dir: Optional[s
     world = _world(plan, backend, base_dir)
     fig = plt.figure(figsize=(15, 8.5), dpi=110)
     grid = GridSpec(3, 2, figure=fig, width_ratios=(1.05, 1.0), hspace=0.32, wspace=0.16,
-                    left=0.05, right=0.985, top=0.9, bottom=0.07)
+                    left=0.05, right=0.95, top=0.9, bottom=0.07)
     ax_path = fig.add_subplot(grid[:, 0])
     ax_f = fig.add_subplot(grid[0, 1])
     ax_v = fig.add_subplot(grid[1, 1], sharex=ax_f)
@@ -127,8 +127,8 @@ def _draw_path(ax, tr, move, world, result, plan) -> None:
                   color="#555555", alpha=0.7, zorder=6)
     ax.plot(x[0], y[0], marker="s", color="black", ms=6, zorder=6)
     ax.annotate("start", (x[0], y[0]), textcoords="offset points", xytext=(6, -12), fontsize=9)
-    ax.set_aspect("equal", adjustable="datalim")
     _frame_the_path(ax, x, y, world)
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_title("tool path over the workpiece (arrows: task-frame x axis)", fontsize=10)
@@ -138,10 +138,10 @@ def _draw_path(ax, tr, move, world, result, plan) -> None:
 
 def _frame_the_path(ax, x, y, world) -> None:
     """Limits around the tool path with a margin (the workpiece may be much larger)."""
-    span = max(np.ptp(x), np.ptp(y), 20.0)
-    pad = 0.15 * span
-    ax.set_xlim(np.min(x) - pad, np.max(x) + pad)
-    ax.set_ylim(np.min(y) - pad, np.max(y) + pad)
+    span = 1.3 * max(np.ptp(x), np.ptp(y), 20.0)  # a square window: a straight path stays readable
+    cx, cy = 0.5 * (np.min(x) + np.max(x)), 0.5 * (np.min(y) + np.max(y))
+    ax.set_xlim(cx - 0.5 * span, cx + 0.5 * span)
+    ax.set_ylim(cy - 0.5 * span, cy + 0.5 * span)
 
 
 def _direction_modes(plan):
@@ -171,13 +171,15 @@ def _draw_forces(ax, tr, t, move, plan) -> None:
             ax.plot(t, sp, color=colours[d], lw=1.0, ls="--", label=f"{d} force setpoint")
     ax.set_ylabel("force (N)")
     mz = tr["mz"]
+    handles, labels = ax.get_legend_handles_labels()
     if np.ptp(mz) > 0.5:
         twin = ax.twinx()
-        twin.plot(t, mz, color="#7f7f7f", lw=0.9, alpha=0.8, label="az torque")
-        twin.set_ylabel("torque (N·mm)", color="#7f7f7f")
+        line, = twin.plot(t, mz, color="#7f7f7f", lw=0.9, alpha=0.8)
+        twin.set_ylabel("az torque (N·mm)", color="#7f7f7f")
         twin.tick_params(axis="y", colors="#7f7f7f")
+        handles, labels = handles + [line], labels + ["az torque (right axis)"]
     ax.set_title("measured wrench in the task frame", fontsize=10)
-    ax.legend(loc="upper right", fontsize=8, ncol=2, framealpha=0.85)
+    ax.legend(handles, labels, loc="best", fontsize=8, ncol=2, framealpha=0.85)
 
 
 def _rows_in_mode(plan, move, d, mode) -> np.ndarray:
@@ -201,7 +203,7 @@ def _draw_velocities(ax, tr, t) -> None:
     ax.set_ylabel("velocity (mm/s)")
     ax.set_title("tool velocity in the task frame (commanded dotted)", fontsize=10)
     if ax.lines:
-        ax.legend(loc="upper right", fontsize=8, ncol=2, framealpha=0.85)
+        ax.legend(loc="best", fontsize=8, ncol=2, framealpha=0.85)
 
 
 def _draw_angles(ax, tr, t) -> None:
@@ -209,6 +211,10 @@ def _draw_angles(ax, tr, t) -> None:
     ax.plot(t, tr["tf_az"] * deg, color="#2ca02c", lw=1.4, label="task frame az")
     ax.plot(t, tr["az"] * deg, color="#9467bd", lw=1.0, ls="--", label="tool az")
     ax.set_ylabel("angle (deg)")
+    both = np.concatenate([tr["tf_az"], tr["az"]]) * deg
+    if np.ptp(both) < 2.0:  # a frame that does not turn: show it flat, not its rounding noise
+        mid = 0.5 * (np.min(both) + np.max(both))
+        ax.set_ylim(mid - 2.0, mid + 2.0)
     theta = tr["theta"]
     if np.any(np.abs(theta) > 0):
         twin = ax.twinx()

@@ -29,6 +29,7 @@ one block of Python objects and the file on disk is never more than one block be
 
 from __future__ import annotations
 
+from itertools import chain
 from typing import Optional
 
 import numpy as np
@@ -91,9 +92,13 @@ def _write_rows(out, block: np.ndarray, marks: dict[int, str], first: int) -> No
 
 
 class TraceWriter:
-    """Collects rows during a run (``append``/``mark``) and streams full blocks to the CSV."""
+    """Collects rows during a run (``append``/``mark``) and streams full blocks to the CSV.
 
-    __slots__ = ("rows", "blocks", "marks", "count", "path", "_file", "append")
+    The tick loop appends to :attr:`rows` directly and calls :meth:`pack` when it holds at
+    least :data:`BLOCK` rows (checked every 64 ticks, so a block may hold a few more).
+    """
+
+    __slots__ = ("rows", "blocks", "marks", "count", "path", "_file")
 
     def __init__(self, path: Optional[str] = None) -> None:
         self.rows: list[tuple] = []
@@ -105,17 +110,21 @@ class TraceWriter:
         if path is not None:
             self._file = open(path, "w", encoding="utf-8", newline="\n")
             self._file.write(",".join(COLUMNS) + "\n")
-        self.append = self._append
 
-    def _append(self, row: tuple) -> None:
+    def append(self, row: tuple) -> None:
+        """Add one row (the tick loop appends to ``rows`` itself and calls :meth:`pack`)."""
         if len(self.rows) >= BLOCK:
-            self._pack()
+            self.pack()
         self.rows.append(row)
 
-    def _pack(self) -> None:
+    def pack(self) -> None:
+        """Turn the collected rows into a numpy block (and append it to the CSV file)."""
         if not self.rows:
             return
-        block = np.array(self.rows, dtype=float)
+        n = len(self.rows)
+        # fromiter over the chained rows is twice as fast as np.array on a list of tuples
+        block = np.fromiter(chain.from_iterable(self.rows), dtype=float,
+                            count=n * len(NUMERIC_COLUMNS)).reshape(n, len(NUMERIC_COLUMNS))
         if self._file is not None:
             _write_rows(self._file, block, self.marks, self.count)
             self._file.flush()
@@ -134,7 +143,7 @@ class TraceWriter:
 
     def finish(self) -> Trace:
         """Pack the remaining rows, flush and close the file; returns the :class:`Trace`."""
-        self._pack()
+        self.pack()
         if self._file is not None:
             self._file.flush()
             self._file.close()

@@ -14,8 +14,8 @@ import os
 from importlib import resources
 from pathlib import Path
 
-from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+from lark import Lark, Token, Tree
+from lark.exceptions import UnexpectedCharacters, UnexpectedInput
 
 from ..errors import CtlSyntaxError
 from . import ast
@@ -36,13 +36,17 @@ def grammar_text() -> str:
 @functools.lru_cache(maxsize=None)
 def load_grammar() -> Lark:
     """The LALR parser, built once per process (its tables are cached on disk by Lark)."""
+    # The AST is built while parsing (Lark's inline transformer): no parse tree is made and no
+    # second pass runs, which roughly halves the time per line. Keywords are kept so that each
+    # node's span starts at its keyword; `_Inline` drops them before building the node.
     return Lark(
         grammar_text(),
         parser="lalr",
         strict=True,
-        propagate_positions=True,
+        keep_all_tokens=True,
         maybe_placeholders=True,
         cache=_cache_path(),
+        transformer=_Inline(_ToAst()),
     )
 
 
@@ -58,11 +62,8 @@ def _cache_path():
 
 # ---- parse tree -> AST -----------------------------------------------------------------------
 
-def _span(meta) -> ast.Span:
-    if getattr(meta, "empty", True) and not hasattr(meta, "line"):
-        return ast.NOWHERE
-    return ast.Span(meta.line, meta.column, meta.end_line, meta.end_column,
-                    meta.start_pos, meta.end_pos)
+def _span(span: ast.Span) -> ast.Span:
+    return span
 
 
 def _tok_span(tok: Token) -> ast.Span:
@@ -73,9 +74,11 @@ def _kw(items, cls):
     return tuple(i for i in items if isinstance(i, cls))
 
 
-@v_args(meta=True)
-class _ToAst(Transformer):
-    """Builds AST nodes bottom-up; one method per grammar rule or alias."""
+class _ToAst:
+    """Builds AST nodes bottom-up; one method per grammar rule or alias.
+
+    Each method gets the node's span and its children without keyword and punctuation tokens.
+    """
 
     # statements
     def start(self, meta, items):
@@ -83,13 +86,13 @@ class _ToAst(Transformer):
 
     def world_stmt(self, meta, items):
         target, *rest = items
-        params = rest[0] if rest and rest[0] is not None else ()
+        params = tuple(rest[0]) if rest and rest[0] is not None else ()
         if target.type == "STRING":
             return ast.WorldStmt(None, target[1:-1], params, _span(meta))
         return ast.WorldStmt(str(target), None, params, _span(meta))
 
     def world_params(self, meta, items):
-        return tuple(items)
+        return _Seq(items, meta)
 
     def kwarg(self, meta, items):
         return ast.Kwarg(str(items[0]), items[1], _span(meta))
@@ -109,13 +112,13 @@ class _ToAst(Transformer):
         return ast.DirValue(str(items[0]), items[1], _span(meta))
 
     def setting(self, meta, items):
-        return ast.Setting(items[0], items[1], _span(meta))
+        return ast.Setting(str(items[0]), items[1], _span(meta))
 
     def limit(self, meta, items):
-        return ast.Limit(items[0], items[1], _span(meta))
+        return ast.Limit(str(items[0]), items[1], _span(meta))
 
     def _keyword(self, meta, items):
-        return str(items[0])
+        return _Word(items[0], meta)
 
     setting_key = limit_kind = subject = track_source = compare_op = measure_kind = _keyword
 
@@ -141,7 +144,7 @@ class _ToAst(Transformer):
         return ast.Orientation("world", items[0] if items else None, _span(meta))
 
     def constraint(self, meta, items):
-        return ast.Constraint(items[0], _span(meta))
+        return ast.Constraint(str(items[0]), _span(meta))
 
     def feedforward(self, meta, items):
         return ast.Feedforward(str(items[0]), items[1], len(items) > 2, _span(meta))
@@ -154,23 +157,23 @@ class _ToAst(Transformer):
         params = ()
         body = items[1:]
         if body and isinstance(body[0], tuple):
-            params, body = body[0], body[1:]
+            params, body = tuple(body[0]), body[1:]
         elif body and body[0] is None:
             body = body[1:]
         return ast.TaskStmt(name, params, tuple(body), _span(meta))
 
     def task_params(self, meta, items):
-        return tuple(i for i in items if i is not None)
+        return _Seq((i for i in items if i is not None), meta)
 
     def task_param(self, meta, items):
         return ast.TaskParam(str(items[0]), items[1] if len(items) > 1 else None, _span(meta))
 
     def run_stmt(self, meta, items):
-        args = items[1] if len(items) > 1 and items[1] is not None else ()
+        args = tuple(items[1]) if len(items) > 1 and items[1] is not None else ()
         return ast.RunStmt(str(items[0]), args, _span(meta))
 
     def call_args(self, meta, items):
-        return tuple(i for i in items if i is not None)
+        return _Seq((i for i in items if i is not None), meta)
 
     def call_arg(self, meta, items):
         if len(items) == 2:
@@ -193,14 +196,14 @@ class _ToAst(Transformer):
 
     def track_dir(self, meta, items):
         law = items[2] if len(items) > 2 else None
-        return ast.TrackDir(str(items[0]), items[1], law, _span(meta))
+        return ast.TrackDir(str(items[0]), str(items[1]), law, _span(meta))
 
     def law(self, meta, items):
-        args = items[1] if len(items) > 1 and items[1] is not None else ()
+        args = tuple(items[1]) if len(items) > 1 and items[1] is not None else ()
         return ast.Law(str(items[0]), args, _span(meta))
 
     def law_args(self, meta, items):
-        return tuple(i for i in items if i is not None)
+        return _Seq((i for i in items if i is not None), meta)
 
     def until_single(self, meta, items):
         cond, rest = items[0], items[1:]
@@ -219,7 +222,7 @@ class _ToAst(Transformer):
         return ast.UntilLine(cond, duration, rest[-1], _span(meta))
 
     def duration(self, meta, items):
-        return _Duration(items[0])
+        return _Duration(items[0], meta)
 
     def outcome_next(self, meta, items):
         return ast.Outcome("next", None, _span(meta))
@@ -242,7 +245,7 @@ class _ToAst(Transformer):
         return ast.Not(items[0], _span(meta))
 
     def comparison(self, meta, items):
-        return ast.Compare(items[1], items[0], items[2], _span(meta))
+        return ast.Compare(str(items[1]), items[0], items[2], _span(meta))
 
     # expressions
     def _binop(op):
@@ -268,7 +271,7 @@ class _ToAst(Transformer):
         return ast.Call(str(items[0]), tuple(i for i in items[1:] if i is not None), _span(meta))
 
     def measure(self, meta, items):
-        return ast.Measure(str(items[0]), items[1], _span(meta))
+        return ast.Measure(str(items[0]), str(items[1]), _span(meta))
 
     def global_measure(self, meta, items):
         return ast.Measure(None, str(items[0]), _span(meta))
@@ -277,35 +280,134 @@ class _ToAst(Transformer):
 class _Duration:
     """Marks the ``for`` part of an until line while the line is being built."""
 
-    __slots__ = ("value",)
+    __slots__ = ("value", "span")
 
-    def __init__(self, value):
-        self.value = value
+    def __init__(self, value, span):
+        self.value, self.span = value, span
 
 
-_TO_AST = _ToAst()
+class _Word(str):
+    """A keyword that is a value (`force`, `<=`, ...), with its span for the parent node."""
+
+    def __new__(cls, text, span):
+        self = super().__new__(cls, text)
+        self.span = span
+        return self
+
+
+class _Seq(tuple):
+    """A bracketed list of children (arguments, params) that remembers its span."""
+
+    def __new__(cls, items, span):
+        self = super().__new__(cls, items)
+        self.span = span
+        return self
+
+
+_NAMED = frozenset({"NAME", "NUMBER", "UNIT", "STRING"})
+_NESTING_RULES = frozenset({"neg", "add", "sub", "mul", "div", "call", "not_", "and_", "or_"})
+MAX_NESTING = 200
+
+
+class _TooDeep(Exception):
+    def __init__(self, span):
+        self.span = span
+# Rules whose value is the keyword itself (`!rule` in the grammar): they get their tokens.
+_KEYWORD_RULES = frozenset({"setting_key", "limit_kind", "subject", "track_source", "compare_op",
+                            "measure_kind", "global_measure"})
+
+
+def _bounds(children) -> ast.Span:
+    """The span from the first to the last positioned child (tokens and nodes)."""
+    for c in children:
+        if type(c) is Token:
+            line, col, start = c.line, c.column, c.start_pos
+            break
+        span = getattr(c, "span", None)
+        if span is not None:
+            line, col, start = span.line, span.col, span.start_pos
+            break
+    else:
+        return ast.NOWHERE
+    for c in reversed(children):
+        if type(c) is Token:
+            return ast.Span(line, col, c.end_line, c.end_column, start, c.end_pos)
+        span = getattr(c, "span", None)
+        if span is not None:
+            return ast.Span(line, col, span.end_line, span.end_col, start, span.end_pos)
+
+
+class _Inline:
+    """Lark callbacks (called as each rule is reduced) that feed :class:`_ToAst`.
+
+    The grammar keeps every token (``keep_all_tokens``) so spans start at the keyword; here the
+    span is taken from all children and the anonymous tokens (keywords, punctuation) are dropped.
+    """
+
+    def __init__(self, builder: _ToAst):
+        self.depth: dict[int, int] = {}  # nesting depth of expression nodes, by id, per parse
+        for name in dir(builder):
+            if not name.startswith("_"):
+                wrapped = self._wrap(getattr(builder, name), name in _KEYWORD_RULES)
+                if name in _NESTING_RULES:
+                    wrapped = self._limit_depth(wrapped)
+                setattr(self, name, wrapped)
+
+    def _limit_depth(self, callback):
+        # LALR parsing is iterative, but later passes walk the tree recursively: refuse
+        # nesting deep enough to exhaust Python's stack (no real program comes near it).
+        depth = self.depth
+
+        def limited(children):
+            node = callback(children)
+            d = 1 + max((depth.get(id(c), 0) for c in children if isinstance(c, ast.Node)), default=0)
+            if d > MAX_NESTING:
+                raise _TooDeep(node.span)
+            depth[id(node)] = d
+            return node
+        return limited
+
+    @staticmethod
+    def _wrap(method, keep_tokens: bool):
+        if keep_tokens:
+            return lambda children: method(_bounds(children), children)
+
+        def callback(children):
+            return method(_bounds(children), [c for c in children
+                                              if type(c) is not Token or c.type in _NAMED])
+        return callback
+
+    def __default__(self, data, children, meta):
+        if data.startswith("_"):  # Lark's own helper rules (repetitions) are spliced by Lark
+            return Tree(data, children)
+        # an inlined rule (`?factor`, `?cond_atom`) written with brackets or a sign:
+        # its one real child is the value
+        real = [c for c in children if type(c) is not Token or c.type in _NAMED]
+        return real[0] if len(real) == 1 else real
 
 
 # ---- parsing and syntax errors ---------------------------------------------------------------
 
 def parse(text: str, path: str = "<input>") -> ast.Program:
     """Parse a whole program; raise :class:`CtlSyntaxError` on the first syntax error."""
+    parser = load_grammar()
+    parser.options.transformer.depth.clear()
     try:
-        tree = load_grammar().parse(text)
+        return parser.parse(text)
     except UnexpectedInput as exc:
         raise CtlSyntaxError(_diagnose(exc, text, path), text) from None
-    try:
-        return _TO_AST.transform(tree)
-    except VisitError as exc:  # a transformer callback raised: show the original error
-        raise exc.orig_exc from None
-    except RecursionError:
-        raise CtlSyntaxError(too_deep(path), text) from None
+    except (_TooDeep, RecursionError) as exc:
+        span = getattr(exc, "span", None)
+        raise CtlSyntaxError(too_deep(path, span), text) from None
+    finally:
+        parser.options.transformer.depth.clear()
 
 
-def too_deep(path: str):
-    """The diagnostic for a program nested beyond Python's recursion limit."""
+def too_deep(path: str, span: ast.Span | None = None):
+    """The diagnostic for a program nested beyond what ctl_lang reads."""
     from ..errors import Diagnostic
-    return Diagnostic("the program is nested too deeply to be read", 1, 1, path,
+    line, col = (span.line, span.col) if span else (1, 1)
+    return Diagnostic(f"the program is nested too deeply to be read (more than {MAX_NESTING} levels)", line, col, path,
                       hint="split long expressions and deep parentheses with params")
 
 
