@@ -201,3 +201,28 @@ def test_execute_without_reset_continues_like_one_run():
     assert backend.resets == 1
     assert second.moves[0].final == whole.moves[1].final
     assert second.moves[0].t_start == whole.moves[1].t_start
+
+
+def test_done_skips_the_rest_of_its_task_including_the_tasks_it_runs():
+    from ctl_lang import compile_program
+    still = "{ x: velocity 1 mm/s  y: velocity 0 mm/s  az: velocity 0 rad/s }"
+    text = f"""world wall
+frame f {{ origin at tool  orientation fixed to tool }}
+task b {{
+    move compliantly in f {still} until time > 0.1 s => done
+    move compliantly in f {still} until time > 0.1 s
+}}
+task a {{
+    move compliantly in f {still} until time > 0.1 s => done
+    run b
+    move compliantly in f {still} until time > 0.1 s
+}}
+run a
+run b
+move compliantly in f {still} until time > 0.1 s
+"""
+    r = execute(compile_program(text, "<test>"), SpringWall(wall=1e9))
+    assert r.outcome == "done"
+    # a's first move ends task a (b inside it and a's last move are skipped); then `run b`:
+    # its first move ends b; then the top-level move
+    assert [(m.task, m.line) for m in r.moves] == [("a", 8), ("b", 4), ("main", 14)]

@@ -146,3 +146,14 @@ def test_insertion_reaches_full_depth_for_every_tilt(offset):
             assert final["y"] - world.mouth_y >= 38.0
             assert result.trace["fy"].max() < 40.0  # never jammed
     assert all(o == "done" for o, _ in outcomes.values()), outcomes
+
+
+# ---- the picture ----------------------------------------------------------------------------------
+
+def test_plot_of_a_run_is_a_png(tmp_path):
+    from ctl_lang.runtime.plot import plot_run
+    plan = compiled("peg_in_hole.ctl")
+    result = run(plan)
+    path = plot_run(result, str(tmp_path / "run.png"), plan=plan)
+    data = Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000

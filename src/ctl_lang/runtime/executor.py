@@ -38,7 +38,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, NamedTuple, Optional
+from typing import Callable, NamedTuple, Optional
 
 from ..backends.base import BackendOptions, Twist
 from ..errors import CtlRuntimeError, Diagnostic
@@ -194,7 +194,7 @@ class _Runner:
                         outcome = "fail"
                         message = result.message or f"move at line {result.line} failed"
                         break
-                    i = _invocation_end(seq, i) if result.outcome == "done" else i + 1
+                    i = _invocation_end(self.plan, seq, i) if result.outcome == "done" else i + 1
                 self.watchdog.beat = 0.0
                 self._command_zero()
             if outcome == "done":
@@ -550,20 +550,22 @@ def _feedforward(move):
     return (task if has_task else None), (world if has_world else None)
 
 
-def _invocation_end(seq, i: int) -> int:
+def _invocation_end(plan, seq, i: int) -> int:
     """Index of the first move after the task invocation that move ``i`` belongs to.
 
-    When the compiler tags moves with the invocation they come from (``MovePlan.invocation``,
-    a tuple path of run indices), that is used; otherwise consecutive moves of the same task
-    with increasing source lines are taken as one invocation.
+    ``plan.tasks[name]`` is the task's whole expansion (with the tasks it runs); the invocation
+    is the window of the sequence that holds move ``i`` and matches that expansion move for
+    move (task, line). Without an expansion, consecutive moves of the same task with rising
+    lines are taken as one invocation.
     """
     move = seq[i]
-    path = getattr(move, "invocation", None)
-    if path is not None:
-        j = i + 1
-        while j < len(seq) and tuple(getattr(seq[j], "invocation", ()))[:len(path)] == tuple(path):
-            j += 1
-        return j
+    expansion = (getattr(plan, "tasks", None) or {}).get(move.task)
+    if expansion:
+        signature = [(m.task, m.line) for m in expansion]
+        n = len(signature)
+        for start in range(i, max(-1, i - n), -1):  # the innermost window that holds move i
+            if [(m.task, m.line) for m in seq[start:start + n]] == signature:
+                return start + n
     j = i + 1
     while j < len(seq) and seq[j].task == move.task and seq[j].line > seq[j - 1].line:
         j += 1
