@@ -136,8 +136,13 @@ def test_world_parameters_and_world_files():
     ok("world insertion { tilt = 2 deg, offset = 1 mm, clearance = 0.1 mm, peg_width = 30 mm, "
        "depth = 40 mm, chamfer = 1.5 mm, friction = 0.1 }")
     ok("world wall { gap = 0 mm, velocity = -2 mm/s, disturbance = 3 N, disturbance_at = 2 s }")
-    record = one("world contour { gap = 3 mm }")
-    assert record["message"] == "world `contour` has no parameter `gap`"
+    ok("world insertion { gap = 2 mm }")
+    ok("world contour { gap = 3 mm, velocity = 1 mm/s, servo_stiffness = 50 N/mm }")
+    record = one("world contour { tilt = 3 deg }")
+    assert record["message"] == "world `contour` has no parameter `tilt`"
+    # the checker's table is the worlds' own: every parameter a world takes is accepted
+    from ctl_lang.backends.worlds import WORLD_PARAMS
+    assert {w: set(t) for w, t in WORLDS.items()} == {w: set(t) for w, t in WORLD_PARAMS.items() if w != "file"}
 
 
 def test_measurements_have_the_dimension_of_their_direction():

@@ -203,7 +203,7 @@ def test_robot_defaults_are_the_paper_set_up():
     plan = plan_of("world wall\nframe f { origin at tool orientation tracked }\n" + move_text(
         "x: velocity 0 mm/s\ny: force 1 N\naz: velocity 0 rad/s", head=""))
     r = plan.robot
-    assert (r.omega, r.zeta, r.rate, r.delay) == (11.0, 0.75, 50.0, 1)
+    assert (r.omega, r.zeta, r.rate, r.delay) == (11.0, 0.75, 50.0, 0)
     assert r.compliance == {"x": 0.32, "y": 0.32, "az": 1e-4}
     assert plan.world.name == "wall"
 

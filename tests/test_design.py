@@ -144,11 +144,16 @@ def test_state_feedback_in_a_program_is_stable_and_recorded():
 
 
 def test_I_is_about_half_as_fast_as_PI():
-    # §5.1: the designed PI is as fast as the position loop, I about half as fast
-    model = stability.LoopModel(WP, ZP, 0.02, 1)
-    t_pi = stability.rise_time("PI", (1.0, WP), model)
-    t_i = stability.rise_time("I", (0.5 * WP,), model)
-    assert 1.6 < t_i / t_pi < 2.6
+    # §5.1: the designed PI is as fast as the position loop (90 % rise 0.254 s for h(s)), the
+    # designed I about half as fast: it overshoots, so compare when each settles within 2 %
+    model = stability.LoopModel(WP, ZP, 0.02)
+    assert stability.rise_time("PI", (1.0, WP), model) == pytest.approx(0.254, rel=0.03)
+
+    def settle(law, gains):
+        y = stability.step_response(law, gains, model, seconds=4.0)
+        return (np.nonzero(np.abs(y - 1.0) > 0.02)[0][-1] + 1) * 0.02
+
+    assert 1.6 < settle("I", (0.5 * WP,)) / settle("PI", (1.0, WP)) < 2.6
 
 
 def test_limit_cycle_bound_with_a_resolution():

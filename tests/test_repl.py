@@ -55,9 +55,10 @@ def records(stdout: str) -> list[dict]:
     return [json.loads(line) for line in stdout.splitlines() if line.strip()]
 
 
-def ctl(*argv, **kw):
+def ctl(*argv, cwd, **kw):
+    """The real CLI in a subprocess, in ``cwd`` (where `ctl run` writes its default trace)."""
     return subprocess.run([sys.executable, "-m", "ctl_lang", *argv], capture_output=True, text=True,
-                          timeout=120, **kw)
+                          timeout=120, cwd=cwd, **kw)
 
 
 def fired_index(program_text: str, fired_line: int) -> int:
@@ -135,7 +136,7 @@ def test_scripted_session_survives_errors_and_saves_a_program_that_replays(tmp_p
     # the saved program replays to the same outcomes through the real CLI
     text = saved.read_text()
     assert "world wall" in text and text.count("move compliantly") == 2
-    result = ctl("run", str(saved), "--json", "--trace", str(tmp_path / "t.csv"))
+    result = ctl("run", str(saved), "--json", "--trace", str(tmp_path / "t.csv"), cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert_same_outcomes([m for r in runs for m in r["moves"]], json.loads(result.stdout), text)
 
@@ -157,7 +158,7 @@ def test_a_redefined_param_keeps_its_old_value_for_the_moves_that_used_it(tmp_pa
     moves = [s for s in program.statements if isinstance(s, ast.MoveStmt)]
     forces = [next(d for d in m.items if d.direction == "y").value.id for m in moves]
     assert forces == ["press_2", "press_2", "press"]
-    result = ctl("run", str(saved), "--json")
+    result = ctl("run", str(saved), "--json", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert_same_outcomes([m for r in runs for m in r["moves"]], json.loads(result.stdout), text)
 
@@ -187,7 +188,7 @@ run press_on(f = 20 N)
     assert runs[1]["moves"][0]["fired_text"] == "y force > 0.9 * f for 0.2 s"
     text = saved.read_text()
     assert "run press_on\nrun press_on(f = 20 N)" in text
-    result = ctl("run", str(saved), "--json")
+    result = ctl("run", str(saved), "--json", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert_same_outcomes([m for r in runs for m in r["moves"]], json.loads(result.stdout), text)
 
@@ -200,7 +201,7 @@ def test_done_in_a_bare_move_does_not_swallow_the_next_move_on_replay(tmp_path):
     runs = [r for r in records(out) if "moves" in r]
     assert [r["moves"][0]["outcome"] for r in runs] == ["done", "next"]
     text = saved.read_text()
-    result = ctl("run", str(saved), "--json")
+    result = ctl("run", str(saved), "--json", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert_same_outcomes([m for r in runs for m in r["moves"]], json.loads(result.stdout), text)
 
@@ -271,7 +272,7 @@ def test_state_plan_trace_and_help(tmp_path):
     assert {"t", "x", "y", "fx", "fy"} <= set(header)
     assert len(csv.read_text().splitlines()) > 10
     assert s.submit(":help") and ":save FILE" in lines[-1]
-    assert not s.submit(":sav x.ctl")
+    assert not s.submit(":svae x.ctl")
     assert "did you mean :save?" in lines[-1]
 
 
@@ -302,7 +303,7 @@ def test_strict_mode_stops_at_the_first_rejected_entry():
 def test_ctl_repl_reads_stdin_when_it_is_not_a_terminal(tmp_path):
     saved = tmp_path / "cli.ctl"
     script = DEFS + APPROACH + f":save {saved}\n:quit\nparam never = 1 N\n"
-    result = ctl("repl", input=script)
+    result = ctl("repl", input=script, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "[4] move → next" in result.stdout
     assert "fired  y force > 9 N for 0.2 s" in result.stdout
@@ -317,3 +318,33 @@ def test_history_file_can_be_moved_with_an_environment_variable(tmp_path, monkey
     monkeypatch.delenv("CTL_REPL_HISTORY")
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
     assert history_path() == tmp_path / "data" / "ctl_lang" / "repl_history"
+
+
+def test_ctl_repl_file_enters_the_program_first(tmp_path):
+    program = tmp_path / "p.ctl"
+    program.write_text(DEFS + APPROACH)
+    result = ctl("repl", str(program), "--json", input=":state\n", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    runs = [r for r in records(result.stdout) if "moves" in r]
+    assert len(runs) == 1 and runs[0]["moves"][0]["file"] == str(program)
+    assert runs[0]["moves"][0]["line"] == 7  # the move's line in the file
+    assert "since the start state: 1 execution" in result.stderr  # --json: messages on stderr
+
+
+def test_plot_writes_a_png(tmp_path):
+    pytest.importorskip("ctl_lang.runtime.plot")
+    s, lines = _session()
+    assert s.submit(DEFS) and s.submit(APPROACH)
+    png = tmp_path / "p.png"
+    assert s.submit(f":plot {png}")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_max_time_stops_a_move_that_never_ends():
+    hold = "move compliantly in f { x: velocity 1 mm/s  y: force press  az: velocity 0 rad/s }\n\n"
+    code, out, err = run_session(DEFS + hold + hold, {"max_time": 0.5})
+    runs = [r for r in records(out) if "moves" in r]
+    assert [r["outcome"] for r in runs] == ["stopped", "stopped"]
+    assert all(r["interrupted"] for r in runs)
+    assert runs[1]["moves"][0]["t_end"] - runs[1]["moves"][0]["t_start"] == pytest.approx(0.5, abs=0.05)
+    assert "never ends by itself" in err  # the checker's warning was shown

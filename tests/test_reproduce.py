@@ -26,13 +26,9 @@ from ctl_lang.reproduce.runner import Run, experiment_text, run_all, run_one
 
 # Claims the runtime does not reproduce today, and why (see notes/reproduce_needs.md).
 KNOWN_GAPS = {
-    "2": "the designed PI's proportional kick makes the force step faster than h(s) "
-         "(0.16 s; theory agrees), the paper measured 0.24 s for both",
-    "3": "the sampled (50 Hz) designed PI overshoots ~24 % after a collision (theory 29 %); "
-         "only the continuous-time loop stays below 20 %",
-    "8a": "the pymunk world's quantised position loop settles: no sustained static limit cycle",
-    "8b": "with no static limit cycle there is none to vanish; the ripple added on the arcs "
-          "is above the 25 % criterion",
+    "8b": "moving along the contour's straight parts, the 50 Hz position-setpoint staircase "
+          "quantised to counts aliases into a ~2 Hz force ripple of 0.02-0.05 N, as large as "
+          "the static limit cycle (0.045 N): nothing measurable goes away when moving",
 }
 
 

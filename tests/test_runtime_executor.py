@@ -60,8 +60,10 @@ def test_steady_force_error_against_a_moving_wall_and_feedforward():
 def test_contact_is_lost_when_the_wall_is_faster_than_k_vx_times_f_d():
     """Paper eq. (17)."""
     fd, kvx = 10.0, C0 * 11.0
+    # the wall recedes from t = 0 while the robot starts from rest (no proportional kick at the
+    # setpoint step, laws.md): at 0.8 K_vx F_d it catches up after 0.7 s, so allow 1 s
     p = plan(move([vel("x", 0.0), force("y", fd), vel("az", 0.0)],
-                  until(("y force < 0.01 N for 0.5 s", "fail", "lost contact"), ("time > 8 s", "done"))))
+                  until(("y force < 0.01 N for 1 s", "fail", "lost contact"), ("time > 8 s", "done"))))
     slow = execute(p, SpringWall(wall=0.0, wall_velocity=0.8 * kvx * fd))
     fast = execute(p, SpringWall(wall=0.0, wall_velocity=1.2 * kvx * fd))
     assert slow.outcome == "done"

@@ -17,24 +17,32 @@ T = 0.02
 # ---- laws (notes/laws.md) --------------------------------------------------------------------
 
 def test_pi_velocity_form_matches_the_position_form():
-    """Summing the PI's velocity over the ticks gives c*(kp*e + ki*sum(e*T)) — paper eq. (11)."""
+    """Summing the PI's velocity over the ticks gives c*(-kp*(F - F_0) + ki*sum(e*T)) — paper
+    eq. (11) with the proportional term on the measured force (setpoint weight 0, laws.md)."""
     c, kp, ki = 0.32, 0.75, 8.3
     law = PILaw(kp, ki, c, T)
-    errors = [10.0, 8.0, 5.0, 5.0, -1.0, 0.0, 2.5]
+    forces = [0.0, 2.0, 5.0, 5.0, 11.0, 10.0, 7.5]
     position = 0.0
-    for k, e in enumerate(errors):
-        position += law.update(e, 0.0) * T
-        expected = c * (kp * e + ki * sum(errors[: k + 1]) * T)
+    for k, F in enumerate(forces):
+        position += law.update(10.0 - F, F) * T
+        integral = sum(10.0 - f for f in forces[: k + 1]) * T
+        expected = c * (-kp * (F - forces[0]) + ki * integral)
         assert position == pytest.approx(expected, rel=1e-12, abs=1e-12)
 
 
-def test_pi_first_tick_kicks_by_the_proportional_jump_unless_carried():
+def test_pi_setpoint_step_gives_no_kick_and_the_history_carries():
     fresh = PILaw(1.0, 11.0, 0.32, T)
     fresh.carry_from(None, 10.0, 0.0)
-    assert fresh.update(10.0, 0.0) * T == pytest.approx(0.32 * (1.0 * 10.0 + 11.0 * 10.0 * T))
+    # a setpoint step of 10 N: only the integral term acts (no c*kp*dF/T velocity spike)
+    assert fresh.update(10.0, 0.0) == pytest.approx(0.32 * 11.0 * 10.0)
+    fresh.update(8.0, 2.0)
     carried = PILaw(1.0, 11.0, 0.32, T)
-    carried.carry_from(fresh, 10.0, 0.0)  # the previous move controlled this direction in force
-    assert carried.update(10.0, 0.0) == pytest.approx(0.32 * 11.0 * 10.0)
+    carried.carry_from(fresh, 0.0, 0.0)  # the previous move controlled this direction in force
+    # the measured force went on from 2 N to 3 N: the P term sees that change, not the setpoint
+    assert carried.update(12.0, 3.0) == pytest.approx(0.32 * (11.0 * 12.0 - 1.0 * (3.0 - 2.0) / T))
+    restarted = PILaw(1.0, 11.0, 0.32, T)
+    restarted.carry_from(None, 0.0, 0.0)  # a fresh history: F_{k-1} = F_k, no derivative kick
+    assert restarted.update(5.0, 7.0) == pytest.approx(0.32 * 11.0 * 5.0)
 
 
 def test_i_law_and_its_k_vx():

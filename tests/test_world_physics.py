@@ -58,23 +58,27 @@ def test_loop_coefficients_follow_a_ramp_with_the_lag_2_zeta_over_omega():
 
 
 def test_position_step_has_the_second_order_rise_time():
-    # 1 kHz control so the commanded ramp (one period) is close to a step; compare with h(s)
-    backend = make(rate=1000.0, omega=11.0, zeta=0.75)
+    # the setpoint x_d + T*v steps at the start of the period (zero-order hold on the position):
+    # one tick of v = step/T at 50 Hz is an exact position step at t = 0, followed through h(s)
+    backend = make(rate=50.0, omega=11.0, zeta=0.75)
     T, step = backend.period, 10.0
-    xs, ts = [0.0], [0.0]
-    for k in range(1500):
+    xs, ts, cmd = [0.0], [0.0], []
+    for k in range(100):
         backend.command(Twist(step / T if k == 0 else 0.0, 0.0, 0.0))
         backend.step()
         st = backend.read()
         ts.append(st.t)
         xs.append(st.flange.x)
+        cmd.append(st.commanded.x)
     ts, xs = np.array(ts), np.array(xs)
+    assert cmd == pytest.approx([step] * 100, abs=1e-12)  # held from the first period on
     h = signal.TransferFunction([121.0], [1.0, 2 * 0.75 * 11.0, 121.0])
-    fine = np.linspace(0.0, ts[-1], 30001)
-    u = np.clip(fine / T, 0.0, 1.0) * step
-    _, y, _ = signal.lsim(h, u, fine)
-    assert t90(ts, xs, step) == pytest.approx(t90(fine, y, step), rel=0.02)
-    assert np.max(np.abs(np.interp(ts, fine, y) - xs)) < 1e-3 * step  # the whole response
+    _, y = signal.step(h, T=ts)
+    assert np.max(np.abs(y * step - xs)) < 1e-6 * step  # the closed form: exact at the ticks
+    fine = np.linspace(0.0, ts[-1], 20001)
+    _, yf = signal.step(h, T=fine)
+    assert t90(ts, xs, step) == pytest.approx(t90(fine, yf * step, step), rel=0.01)
+    assert t90(fine, yf, 1.0) == pytest.approx(0.254, abs=1e-3)  # the paper's loop: 0.24 s (Fig. 9)
     overshoot = xs.max() / step - 1.0
     assert overshoot == pytest.approx(math.exp(-math.pi * 0.75 / math.sqrt(1 - 0.75 ** 2)), abs=0.003)
     assert backend.read().pose.x == pytest.approx(step, abs=0.01)  # the tool followed the flange
@@ -86,14 +90,22 @@ def test_free_space_tool_follows_the_commanded_twist():
     for _ in range(150):
         backend.command(twist)
         backend.step()
+    before = backend.read().flange
+    backend.command(twist)
+    backend.step()
     st = backend.read()
-    lag = 2 * 0.75 / 11.0  # steady ramp lag of h(s)
-    assert st.twist.vx == pytest.approx(10.0, rel=1e-3)
-    assert st.twist.vy == pytest.approx(-5.0, rel=1e-3)
-    assert st.twist.wz == pytest.approx(0.05, rel=1e-3)
-    assert st.commanded.x == pytest.approx(30.0, abs=1e-9)
-    assert st.pose.x == pytest.approx(30.0 - 10.0 * lag, abs=0.01)
-    assert st.pose.y == pytest.approx(-15.0 + 5.0 * lag, abs=0.01)
+    # the setpoint is a staircase, each step of v*T taken at the start of its period: it leads
+    # the ramp v*t by half a period, so the steady lag of h(s) is 2*zeta/omega - T/2; the speed
+    # is v on average over a period, with a small ripple at the period (0.2 % at the tick)
+    lag = 2 * 0.75 / 11.0 - 0.5 * backend.period
+    assert (st.flange.x - before.x) / backend.period == pytest.approx(10.0, rel=1e-6)
+    assert (st.flange.y - before.y) / backend.period == pytest.approx(-5.0, rel=1e-6)
+    assert st.twist.vx == pytest.approx(10.0, rel=5e-3)
+    assert st.twist.vy == pytest.approx(-5.0, rel=5e-3)
+    assert st.twist.wz == pytest.approx(0.05, rel=5e-3)
+    assert st.commanded.x == pytest.approx(30.2, abs=1e-9)
+    assert st.pose.x == pytest.approx(30.2 - 10.0 * lag, abs=0.01)
+    assert st.pose.y == pytest.approx(-15.1 + 5.0 * lag, abs=0.01)
     assert abs(st.wrench.fx) < 0.05 and abs(st.wrench.fy) < 0.05  # free space: no force
 
 
@@ -118,19 +130,51 @@ def test_force_law_reaches_the_setpoint_against_the_wall():
     assert states[-1].wrench.fy == pytest.approx(10.0, abs=0.01)
 
 
-def test_resolution_makes_bounded_limit_cycles():
+def _press(backend, force, ticks):
+    """The designed PI (kp 1, ki = wp) in the runtime's form: P term on the measured force."""
+    c = 1.0 / backend.stiffness[1]
+    T, wp = backend.period, 11.0
+    F_prev, out = None, []
+    for _ in range(ticks):
+        F = backend.read().wrench.fy
+        v = c * (wp * (force - F) - (F - (F if F_prev is None else F_prev)) / T)
+        F_prev = F
+        backend.command(Twist(0.0, v, 0.0))
+        backend.step()
+        out.append(backend.read())
+    return out
+
+
+@pytest.mark.parametrize("res", [0.05, 0.1, 0.2])
+def test_resolution_makes_sustained_bounded_limit_cycles(res):
     k = 1 / 0.32
-    res = 0.1
-    quantised = make("wall", {"gap": 0.0}, resolution=res)
-    forces = np.array([s.wrench.fy for s in hold_force(quantised, 10.0, 500, law="I")[250:]])
-    ptp = forces.max() - forces.min()
-    assert 0.3 * k * res < ptp <= 1.05 * k * res  # a limit cycle, bounded by k0*dx (eq. 21)
-    assert forces.mean() == pytest.approx(10.0, abs=k * res)
-    ys = [s.pose.y for s in hold_force(quantised, 10.0, 5, law="I")]
-    assert all(abs(y / res - round(y / res)) < 1e-9 for y in ys)  # reported pose is quantised
-    exact = make("wall", {"gap": 0.0})
-    forces = np.array([s.wrench.fy for s in hold_force(exact, 10.0, 500, law="I")[250:]])
+    # 10 N needs the flange 3.2 mm past the wall, which starts half a count away: the desired
+    # position lies half-way between two (world-aligned) counts, gamma = 1/2 in eq. 21
+    quantised = PymunkBackend(encoder_angle=0.0)
+    quantised.reset(BackendOptions(RobotPlan(resolution=res), WorldPlan(name="wall", params={"gap": 0.5 * res})))
+    forces = np.array([s.wrench.fy for s in _press(quantised, 10.0, 600)])
+    late, later = forces[300:450], forces[450:]  # 6-9 s and 9-12 s: sustained, not decaying
+    for part in (late, later):
+        ptp = part.max() - part.min()
+        assert 0.1 * k * res < ptp <= k * res  # a limit cycle, bounded by k0*dx (eq. 21)
+    assert np.ptp(later) == pytest.approx(np.ptp(late), rel=0.5)
+    assert later.mean() == pytest.approx(10.0, abs=k * res)
+    exact = make("wall", {"gap": 0.5 * res})
+    forces = np.array([s.wrench.fy for s in _press(exact, 10.0, 600)[300:]])
     assert forces.max() - forces.min() < 0.01 * k * res  # no resolution: no limit cycle
+
+
+def test_resolution_quantises_the_reported_pose_on_the_turned_encoder_axes():
+    res = 0.1
+    backend = make("wall", {"gap": 0.0}, resolution=res)
+    c, s = math.cos(math.pi / 6), math.sin(math.pi / 6)  # the default encoder angle, 30 deg
+    for st in hold_force(backend, 10.0, 20, law="I"):
+        a, b = c * st.pose.x + s * st.pose.y, c * st.pose.y - s * st.pose.x
+        assert abs(a / res - round(a / res)) < 1e-9 and abs(b / res - round(b / res)) < 1e-9
+    # the robot rests on the lattice of counts: the flange settles on a lattice point
+    flange = backend.read().flange
+    a, b = c * flange.x + s * flange.y, c * flange.y - s * flange.x
+    assert min(abs(a / res - round(a / res)), abs(b / res - round(b / res))) < 0.2
 
 
 def test_noise_is_reproducible_per_seed():

@@ -101,17 +101,26 @@ ROBOT: dict[str, Want] = {
                                 "rad/(N*mm)", positive=True),
 }
 
-_FRICTION = PLAIN._replace(nonnegative=True)
-WORLDS: dict[str, dict[str, Want]] = {
-    "wall": {"friction": _FRICTION, "gap": LENGTH._replace(nonnegative=True), "velocity": VELOCITY,
-             "disturbance": FORCE, "disturbance_at": DURATION._replace(positive=False, nonnegative=True)},
-    "contour": {"friction": _FRICTION, "velocity": VELOCITY},
-    "insertion": {"friction": _FRICTION, "tilt": ANGLE, "offset": LENGTH,
-                  "clearance": LENGTH._replace(positive=True),
-                  "peg_width": LENGTH._replace(positive=True),
-                  "depth": LENGTH._replace(positive=True),
-                  "chamfer": LENGTH._replace(nonnegative=True)},
-}
+def _world_wants() -> dict[str, dict[str, Want]]:
+    """What each built-in world's parameters expect, from the worlds' own table.
+
+    The dimensions and defaults live with the worlds (:data:`ctl_lang.backends.worlds.WORLD_PARAMS`,
+    which imports no physics); the checker adds only the ranges.
+    """
+    from .backends.worlds import WORLD_PARAMS
+
+    by_dim = {U.FORCE: FORCE, U.LENGTH: LENGTH, U.ANGLE: ANGLE, U.VELOCITY: VELOCITY,
+              U.TIME: DURATION._replace(positive=False), U.DIMENSIONLESS: PLAIN,
+              U.STIFFNESS_LINEAR: Want((U.STIFFNESS_LINEAR,), "a stiffness in N/mm", "N/mm")}
+    nonnegative = {"friction", "gap", "chamfer", "disturbance_at"}
+    positive = {"clearance", "peg_width", "depth", "servo_stiffness"}
+    return {world: {name: by_dim[spec.dim]._replace(positive=name in positive,
+                                                    nonnegative=name in nonnegative)
+                    for name, spec in params.items()}
+            for world, params in WORLD_PARAMS.items() if world != "file"}
+
+
+WORLDS: dict[str, dict[str, Want]] = _world_wants()
 
 _MEASURES = ("force", "velocity", "position", "displacement")
 
@@ -336,7 +345,7 @@ class _Checker:
         dim = self.dim_of(expr, scope)
         if dim is None:
             return None
-        if dim not in want.dims or (want.percent and not _has_percent(expr)):
+        if dim not in want.dims or (want.percent and not _is_percent(expr, scope)):
             self._mismatch(expr, want, dim, context_hint, place)
             return None
         value = self._value(expr, scope)
@@ -555,7 +564,8 @@ class _Checker:
                        "a param is defined once; give this one another name", code="duplicate")
             return
         dim = value = None
-        if self._allowed(node.value, ramp=False, percent=False, measure=False, place=f"param `{node.name}`"):
+        # a param may hold a percentage, for the `speed` of a law (`param gain = 71 %`)
+        if self._allowed(node.value, ramp=False, percent=True, measure=False, place=f"param `{node.name}`"):
             dim = self.dim_of(node.value, dict(self.params))
             if dim is not None:
                 value = self._value(node.value, self.params)
@@ -607,7 +617,7 @@ class _Checker:
             seen[p.name] = p
             dim = value = None
             if p.default is not None:
-                if self._allowed(p.default, ramp=False, percent=False, measure=False, place="a default"):
+                if self._allowed(p.default, ramp=False, percent=True, measure=False, place="a default"):
                     dim = self.dim_of(p.default, self.params)
                     if dim is not None:
                         value = self._value(p.default, self.params)
@@ -675,7 +685,7 @@ class _Checker:
                        f"write e.g. `run {task.name}({', '.join(m + ' = …' for m in missing)})`",
                        code="argument")
         for param, arg in bound.items():
-            if not self._allowed(arg.value, ramp=False, percent=False, measure=False,
+            if not self._allowed(arg.value, ramp=False, percent=True, measure=False,
                                  place=f"argument `{param.name}`"):
                 continue
             dim = self.dim_of(arg.value, scope)
@@ -916,8 +926,16 @@ def _head(node: ast.Node, keyword: str) -> tuple[int, int, int]:
     return (node.span.line, node.span.col, node.span.col + len(keyword))
 
 
-def _has_percent(expr: ast.Node) -> bool:
-    return any(isinstance(n, ast.Quantity) and n.unit == "%" for n in ast.walk(expr))
+def _is_percent(expr: ast.Node, scope) -> bool:
+    """Written in %, directly or through a param (or argument) whose value is a percentage."""
+    for n in ast.walk(expr):
+        if isinstance(n, ast.Quantity) and n.unit == "%":
+            return True
+        if isinstance(n, ast.Name):
+            sym = scope.get(n.id)
+            if sym is not None and sym.value is not None and sym.value.percent:
+                return True
+    return False
 
 
 # ---- can an until condition ever become true? -------------------------------------------------

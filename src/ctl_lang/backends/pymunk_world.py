@@ -3,15 +3,27 @@
 
 What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in ``step()``):
 
-1. **Position setpoint.** The commanded tool twist (world frame) is held over the period and
-   integrated into the position setpoint ``x_d`` (x, y, az): ``x_d`` ramps linearly.
+1. **Position setpoint.** The commanded tool twist (world frame) is integrated into the position
+   setpoint once per period, ``x_d,k+1 = x_d,k + T·v_k`` (x, y, az), and the new setpoint is
+   applied as a **step** at the start of the period and held over it (a zero-order hold on the
+   position: the paper's controller sends position setpoints to the joint controllers every
+   period; the command acts in the tick it was computed, no dead time). This is the timing the
+   compiler's stability model assumes (``compiler/stability.py``).
 2. **Position loop.** The robot flange follows ``x_d`` per direction through the identified closed
    position loop ``h(s) = wp² / (s² + 2 zeta wp s + wp²)`` (paper eq. 6), simulated at the physics
    substep rate (2 kHz by default). Without a position resolution the loop is integrated exactly
-   (closed form for a ramp input), as a few precomputed coefficient rows applied once per period.
-   With a resolution ``Δx`` the loop feeds back the *quantised* flange position, substep by
-   substep; that is what makes the static force limit cycles of the paper's §3.6, bounded by
-   ``k0·Δx`` (eq. 21). Contact forces do not disturb the loop (the paper assumes they are
+   (closed form for the held input), as a few precomputed coefficient rows applied once per
+   period. With a resolution ``Δx`` the joint controllers work in encoder counts, as a real
+   robot's do: the setpoint they receive is rounded to a count, ``Q(x_d)``, and the servo holds
+   that count. The robot can only rest on the lattice of counts, so a static contact can only
+   take the forces ``k0·(count − wall)``: when ``F_d`` lies between two of them, the external
+   loop's integrator drifts ``x_d`` until the next count, the robot moves towards it, the force
+   passes ``F_d`` and the integrator drifts back — the static force limit cycle of the paper's
+   §3.6, bounded by ``k0·Δx`` (eq. 21: the robot turns back before it completes the count).
+   The encoders measure along axes turned by ``encoder_angle`` (30° by default) from the world
+   axes, standing for the joint axes of a real arm: whenever the tool moves in the plane, both
+   encoder axes move, the quantisation dithers and no limit cycle forms (the paper's dynamic
+   case, Fig. 12). Contact forces do not disturb the loop (the paper assumes they are
    compensated); an actuation disturbance force ``F`` (world parameters ``disturbance``,
    ``disturbance_at``) enters as a position offset ``F / k_pp`` (``servo_stiffness``, default
    100 N/mm) along the tool's start +y, as in eq. (19).
@@ -23,7 +35,8 @@ What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in 
    compliance centre: the stylus centre, the peg's tip centre), so the tool turns about its tip.
    The force sensor reads the spring-damper wrench: the force the tool exerts on the environment,
    in world axes (+y when the tool presses a workpiece lying at +y); torque about the tool tip.
-4. **Measurement.** ``read()`` reports the tool tip pose (quantised by the resolution), the tool
+4. **Measurement.** ``read()`` reports the tool tip pose (quantised by the resolution on the
+   encoder axes), the tool
    twist (not quantised: a tachometer), the wrench plus Gaussian sensor noise (``noise`` std on
    fx and fy; the torque has no noise), the setpoint ``x_d`` as ``commanded`` and the flange pose.
 
@@ -32,7 +45,8 @@ when positive) is simulated exactly in its own frame; ``workpiece_offset()`` say
 
 Units inside: mm, N, s, rad, so mass is in N·s²/mm (= 1000 kg) and inertia in N·mm·s².
 Options (constructor keywords, or ``BackendOptions.extra`` with the same names):
-``substep_rate`` (Hz, 2000), ``tool_frequency`` (rad/s, 250), ``tool_damping`` (0.7).
+``substep_rate`` (Hz, 2000), ``tool_frequency`` (rad/s, 250), ``tool_damping`` (0.7),
+``encoder_angle`` (rad, π/6: the encoder axes' angle to the world axes when a resolution is set).
 """
 
 from __future__ import annotations
@@ -109,10 +123,10 @@ class PymunkBackend:
     space = "planar"
 
     def __init__(self, substep_rate: float = 2000.0, tool_frequency: float = 250.0,
-                 tool_damping: float = 0.7, fast: bool = True):
+                 tool_damping: float = 0.7, fast: bool = True, encoder_angle: float = math.pi / 6):
         self.period = 1.0 / 50.0
         self._defaults = {"substep_rate": substep_rate, "tool_frequency": tool_frequency,
-                          "tool_damping": tool_damping, "fast": fast}
+                          "tool_damping": tool_damping, "fast": fast, "encoder_angle": encoder_angle}
         self._space: Optional[pymunk.Space] = None
         self._closed = False
         self.world: Optional[World] = None
@@ -147,13 +161,13 @@ class PymunkBackend:
         self._twist = (float(vx), float(vy), float(wz))
 
     def step(self) -> None:
-        """Advance one control period: setpoint ramp, position loop, physics substeps, sensor."""
+        """Advance one control period: setpoint step, position loop, physics substeps, sensor."""
         if self._space is None:
             raise BackendError("the pymunk world is not running: call reset() first")
         T = self.period
         r = self._twist
-        xd = self._xd
-        u0 = list(xd)
+        xd = self._xd = (self._xd[0] + r[0] * T, self._xd[1] + r[1] * T, self._xd[2] + r[2] * T)
+        u0 = list(xd)  # the setpoint held over this period
         if self._dist_offset and self._tick * T >= self._dist_at - 1e-9:
             # actuation disturbance: the loop settles at x_d + F/k_pp (paper eq. 19)
             u0[0] += self._dist_offset[0]
@@ -165,24 +179,25 @@ class PymunkBackend:
         fb.position = (p[0] - ox, p[1] - oy)
         fb.angle = p[2]
         if self._resolution > 0:
-            self._substeps_quantised(u0, r)
+            # the joint controllers take the setpoint in encoder counts (see the module docstring)
+            qx, qy = self._quantise(xd[0], xd[1])
+            u0[0] += qx - xd[0]
+            u0[1] += qy - xd[1]
+        rows = (self._coef @ np.array((p, v, u0, self._minus_wp_vel))).tolist()
+        if self._step_fn is not None and not self._first:
+            step, setv, setw = self._step_fn
+            space, body, dt = sp._space, fb._body, self._dt
+            for row in rows[:-2]:
+                setv(body, (row[0], row[1]))
+                setw(body, row[2])
+                step(space, dt)
         else:
-            rows = (self._coef @ np.array((p, v, u0, r, self._minus_wp_vel))).tolist()
-            if self._step_fn is not None and not self._first:
-                step, setv, setw = self._step_fn
-                space, body, dt = sp._space, fb._body, self._dt
-                for row in rows[:-2]:
-                    setv(body, (row[0], row[1]))
-                    setw(body, row[2])
-                    step(space, dt)
-            else:
-                for row in rows[:-2]:
-                    fb.velocity = (row[0], row[1])
-                    fb.angular_velocity = row[2]
-                    sp.step(self._dt)
-                self._first = False
-            self._p, self._v = rows[-2], rows[-1]
-        self._xd = (xd[0] + r[0] * T, xd[1] + r[1] * T, xd[2] + r[2] * T)
+            for row in rows[:-2]:
+                fb.velocity = (row[0], row[1])
+                fb.angular_velocity = row[2]
+                sp.step(self._dt)
+            self._first = False
+        self._p, self._v = rows[-2], rows[-1]
         if self._settle_target:
             vx, vy = self._tool.velocity
             if vx * vx + vy * vy > 1.0:  # sliding (faster than 1 mm/s)
@@ -250,18 +265,20 @@ class PymunkBackend:
         self._dt = self.period / self._n
         self._omega, self._zeta = robot.omega, robot.zeta
         self._resolution = float(robot.resolution or 0.0)
+        angle = float(opts["encoder_angle"])
+        self._enc = (math.cos(angle), math.sin(angle))  # encoder axis 1 in world axes
         self._noise_std = float(robot.noise or 0.0)
         if self._resolution < 0 or self._noise_std < 0:
             raise BackendError("resolution and noise must be >= 0")
         # rows: flange velocity over each substep (so the kinematic body arrives), then the end
-        # position and velocity; all linear in (p0, v0, u0, r)
+        # position and velocity; all linear in (p0, v0, u0) for the setpoint u0 held over the
+        # period (the ramp column of loop_coefficients is not used: the setpoint steps)
         P = [loop_coefficients(robot.omega, robot.zeta, i * self._dt) for i in range(self._n + 1)]
-        rows = [[(b - a) / self._dt for a, b in zip(P[i][0], P[i + 1][0])] for i in range(self._n)]
-        rows += [list(P[-1][0]), list(P[-1][1])]
-        # a fifth input, minus the workpiece velocity, shifts the flange velocities into the
+        rows = [[(b - a) / self._dt for a, b in zip(P[i][0][:3], P[i + 1][0][:3])] for i in range(self._n)]
+        rows += [list(P[-1][0][:3]), list(P[-1][1][:3])]
+        # a fourth input, minus the workpiece velocity, shifts the flange velocities into the
         # workpiece's frame (see _build_space); the end state stays in the world frame
         self._coef = np.array([row + [1.0 if i < self._n else 0.0] for i, row in enumerate(rows)])
-        self._one = loop_coefficients(robot.omega, robot.zeta, self._dt)
         self._first = True
         self._step_fn = _fast_api() if opts["fast"] else None
         # tool body: the resonance with the stiffest spring at tool_frequency (stable at the
@@ -378,30 +395,15 @@ class PymunkBackend:
             x, y = self._tool.position
             self._tool.position = (x + deficit * nx, y + deficit * ny)
 
-    # ---- the quantised loop ----------------------------------------------------------------------
+    # ---- the position resolution ----------------------------------------------------------------
 
-    def _substeps_quantised(self, u0: list[float], r: tuple[float, float, float]) -> None:
-        """Substep by substep: the loop feeds back the quantised flange position (paper §3.6)."""
-        (P0, P1, P2, P3), (V0, V1, V2, V3) = self._one
+    def _quantise(self, x: float, y: float) -> tuple[float, float]:
+        """The nearest encoder lattice point: counts of ``Δx`` along the turned encoder axes."""
         q = self._resolution
-        dt = self._dt
-        fb, sp = self._flange, self._space
-        p, v = list(self._p), list(self._v)
-        floor = math.floor
-        wvx, wvy = self._wp_vel
-        for i in range(self._n):
-            new_p = [0.0, 0.0, 0.0]
-            for j in range(3):
-                # the loop's error uses Q(p) = p - e: the same as an input shifted by e
-                e = p[j] - q * floor(p[j] / q + 0.5) if j < 2 else 0.0
-                u = u0[j] + r[j] * i * dt + e
-                new_p[j] = P0 * p[j] + P1 * v[j] + P2 * u + P3 * r[j]
-                v[j] = V0 * p[j] + V1 * v[j] + V2 * u + V3 * r[j]
-            fb.velocity = ((new_p[0] - p[0]) / dt - wvx, (new_p[1] - p[1]) / dt - wvy)
-            fb.angular_velocity = (new_p[2] - p[2]) / dt
-            sp.step(dt)
-            p = new_p
-        self._p, self._v = p, v
+        c, s = self._enc
+        a, b = c * x + s * y, c * y - s * x  # encoder coordinates
+        a, b = q * math.floor(a / q + 0.5), q * math.floor(b / q + 0.5)
+        return c * a - s * b, s * a + c * b
 
     # ---- measurement ---------------------------------------------------------------------------
 
@@ -441,9 +443,8 @@ class PymunkBackend:
         if self._noise_std:
             wx += self._noise_std * self._gauss()
             wy += self._noise_std * self._gauss()
-        q = self._resolution
-        if q > 0:
-            tx, ty = q * math.floor(tx / q + 0.5), q * math.floor(ty / q + 0.5)
+        if self._resolution > 0:
+            tx, ty = self._quantise(tx, ty)
         return State(self._tick * self.period, Pose(tx, ty, ta), Twist(tvx, tvy, tw), Wrench(wx, wy, mz),
                      Pose(*self._xd), Pose(fx, fy, fa))
 

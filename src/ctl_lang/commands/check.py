@@ -24,23 +24,27 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..check import check
+    from ..compiler import compile_warnings
     from ..syntax import parse
 
     path = "<stdin>" if args.file == "-" else args.file
     text = read_source(args.file)
     try:
         checked = check(parse(text, path), text, path)
+        # the compiler's verdicts too (unstable laws are errors; approach speed over the
+        # velocity limit, contact that will be lost, ... are warnings), without running anything
+        warnings = sorted(checked.warnings + compile_warnings(checked), key=lambda d: (d.line, d.col))
     except CtlError as exc:
         if not args.json:
             raise
         _print_json(False, exc.records(), [])
         return exc.exit_code
     if args.json:
-        _print_json(True, [], [w.as_record() for w in checked.warnings])
+        _print_json(True, [], [w.as_record() for w in warnings])
         return 0
-    if checked.warnings:
-        print(render(checked.warnings, text), file=sys.stderr)
-    n = len(checked.warnings)
+    if warnings:
+        print(render(warnings, text), file=sys.stderr)
+    n = len(warnings)
     print(f"{path}: ok" + (f" ({n} warning{'s' if n != 1 else ''})" if n else ""))
     return 0
 

@@ -22,6 +22,9 @@ def register(subparsers) -> None:
                    help="the world to start in (default: wall; a `world` statement changes it)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
     p.add_argument("--backend", default="pymunk", metavar="NAME", help="robot backend (default pymunk)")
+    p.add_argument("--max-time", type=float, metavar="S",
+                   help="safe stop when one entry runs beyond S seconds of simulated time (useful "
+                        "in scripts, where no Ctrl-C can stop a move that never ends)")
     p.add_argument("--json", action="store_true",
                    help="scripted mode: one JSON line per executed move/run or error on stdout "
                         "(other messages go to stderr)")
@@ -35,4 +38,5 @@ def register(subparsers) -> None:
 def _run(args) -> int:
     from ..repl import main
     return main(args.file, world=args.world, seed=args.seed, backend=args.backend,
-                json_lines=args.json, strict=args.strict, echo=args.echo)
+                json_lines=args.json, strict=args.strict, echo=args.echo,
+                max_time=args.max_time)

@@ -729,6 +729,8 @@ class Lowerer:
                "tracking_direction": tr.name, "arc_force_error": error, "arc_contact_loss_speed": loss}
         move.predictions["contour"] = arc
         f.predictions["arc_force_error"] = error
+        f.predictions["arc_force_error_with_lag"] = predict.arc_force_error_with_lag(
+            speed, radius, f.K_vx, tr.K_vx, self.robot.omega, self.robot.zeta)
         if error >= abs(f_d):
             warnings.append(self._warning(
                 written[f.name], f"contact will be lost on the arcs: the force error v²/(r·K_f·K_tr) = {error:.3g} N "

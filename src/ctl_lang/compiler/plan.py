@@ -195,7 +195,7 @@ class RobotPlan:
     noise: float = 0.0  # N, force sensor noise standard deviation
     limits: dict[str, Optional[float]] = field(
         default_factory=lambda: {"force": None, "torque": None, "velocity": None})
-    delay: int = 1  # ticks between measurement and applied command, assumed by the stability check
+    delay: int = 0  # ticks between measurement and applied command: the stability check and execute()
 
     @property
     def period(self) -> float:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["approach_speed", "contact_loss_speed", "moving_world_force_error", "limit_cycle_bound",
-           "arc_force_error", "arc_contact_loss_speed", "ARC_RADIUS"]
+           "arc_force_error", "arc_force_error_with_lag", "arc_contact_loss_speed", "ARC_RADIUS"]
 
 # Radius of the arcs of the built-in `contour` world (DESIGN.md §6).
 ARC_RADIUS = {"contour": 80.0}
@@ -40,6 +40,21 @@ def arc_force_error(speed: float, radius: float, K_vx_force: float, K_vx_track: 
     """Force error on an arc of radius r at tangential speed v, eq. (25): ``v²/(r·K_f·K_tr)``."""
     denominator = radius * K_vx_force * K_vx_track
     return speed * speed / denominator if denominator else math.inf
+
+
+def arc_force_error_with_lag(speed: float, radius: float, K_vx_force: float, K_vx_track: float,
+                             omega: float, zeta: float) -> float:
+    """Eq. (25) with the position loop's lag: ``v²/(r·K_f)·(1/K_tr + 2ζ/ωp)``.
+
+    Eq. (25) takes the motion to follow the commanded velocity at once. The position loop
+    realises it ``2ζ/ωp`` later (the steady ramp lag of h(s)), by which time the tracked frame
+    has turned by ``ω·2ζ/ωp`` (``ω = v/r``); the force law must make up that angle too, adding
+    ``v²/(r·K_f)·2ζ/ωp``. A refinement, not in the paper: ``arc_force_error`` stays eq. (25).
+    """
+    denominator = radius * K_vx_force
+    if not (denominator and K_vx_track and omega):
+        return math.inf
+    return speed * speed / denominator * (1.0 / K_vx_track + 2.0 * zeta / omega)
 
 
 def arc_contact_loss_speed(force: float, radius: float, K_vx_force: float, K_vx_track: float) -> float:

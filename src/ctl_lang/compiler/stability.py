@@ -1,21 +1,26 @@
 # stability.py - the external loop in discrete time: closed-loop poles, gain margin, step response
 """Stability of one external force or tracking loop at the control rate.
 
-The model (the runtime implements the laws this way, see ``notes/laws.md``):
+The model (the runtime and the pymunk world implement exactly this, see ``notes/laws.md``):
 
-* the law runs every ``T = 1/rate`` seconds on the measurement taken at ``t_k``;
-* its output ``v_k`` (a velocity) is applied **one sample later**, over ``[t_{k+1}, t_{k+2})``
-  (``delay`` samples of computation delay, 1 by default), held constant over the period
-  (zero-order hold on the velocity);
-* the backend integrates the velocity into the position setpoint, which the position loop
-  ``h(s) = ω²/(s² + 2ζωs + ω²)`` follows: the plant is the ZOH discretisation of ``h(s)/s``;
+* the law runs every ``T = 1/rate`` seconds on the measurement taken at ``t_k`` and its output
+  ``v_k`` (a velocity) is sent in the same tick (``delay`` ticks of computation delay, 0 by
+  default: the paper's robot has negligible dead time, §5);
+* the robot integrates it into a position setpoint, ``x_d,k+1 = x_d,k + T·v_k``, applied as a
+  **step** at ``t_k`` and held over the period (zero-order hold on the position, as the paper's
+  controller sends position setpoints to the joint controllers);
+* the position loop ``h(s) = ω²/(s² + 2ζω s + ω²)`` follows the held setpoint: sampled with a
+  zero-order hold on its input, ``Z_zoh{h(s)}``. From ``v`` to the position the plant is
+  ``Z_zoh{h(s)}·T·z/(z − 1)`` (the accumulator includes this tick's command) ``= T·Z{h(s)/s}``;
 * contact stiffness ``k0`` times the law's compliance ``c = 1/k0`` is 1 (the laws are normalised,
   paper eq. 8, 11), so the loop depends on the gains and the robot only.
 
 Laws in velocity form (``e_k = F_d − F_k``):
 
 * I:  ``u_k = ki·e_k``
-* PI: ``u_k = kp·(e_k − e_{k−1})/T + ki·e_k``       (position form ``kp·e + ki·∫e``)
+* PI: ``u_k = −kp·(F_k − F_{k−1})/T + ki·e_k`` (position form ``−kp·F + ki·∫e``: eq. 11 with the
+  proportional term on the measured force, setpoint weight 0 — same characteristic polynomial
+  as the error form, so the same verdicts; only the response to a setpoint step differs)
 * state feedback: ``u_k = g1·e_k − g2·(F_k − F_{k−1})/T − g3·(F_k − 2F_{k−1} + F_{k−2})/T²``
 
 A tracking loop is checked with the same structure and gain 1: the measured direction of motion
@@ -52,7 +57,7 @@ class LoopModel:
     omega: float
     zeta: float
     period: float
-    delay: int = 1
+    delay: int = 0
 
 
 @dataclass(frozen=True)
@@ -88,17 +93,24 @@ def _expm(M: np.ndarray) -> np.ndarray:
 
 
 def zoh_plant(model: LoopModel):
-    """ZOH discretisation of ``h(s)/s`` with states (position setpoint, position, velocity).
+    """The plant from the commanded velocity to the (normalised) force, states (x_d, p, ṗ).
 
-    Returns (Phi, Gamma, C): ``p_{k+1} = Phi p_k + Gamma u_k``, ``F_k = C p_k`` (normalised force).
+    Per tick: ``x_d ← x_d + T·u_k`` (a step at ``t_k``), then ``(p, ṗ)`` follow the held ``x_d``
+    through ``h(s)`` for one period (exact: ``Ad, Bd`` are the ZOH discretisation of ``h(s)``).
+    Returns (Phi, Gamma, C): ``s_{k+1} = Phi s_k + Gamma u_k``, ``F_k = C s_k``.
     """
-    w, z = model.omega, model.zeta
-    A = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [w * w, -w * w, -2.0 * z * w]])
-    B = np.array([[1.0], [0.0], [0.0]])
-    M = np.zeros((4, 4))
-    M[:3, :3], M[:3, 3:] = A, B
-    E = _expm(M * model.period)
-    return E[:3, :3], E[:3, 3:], np.array([[0.0, 1.0, 0.0]])
+    w, z, T = model.omega, model.zeta, model.period
+    M = np.zeros((3, 3))
+    M[:2, :2] = [[0.0, 1.0], [-w * w, -2.0 * z * w]]
+    M[1, 2] = w * w
+    E = _expm(M * T)
+    Ad, Bd = E[:2, :2], E[:2, 2:]
+    Phi = np.zeros((3, 3))
+    Phi[0, 0] = 1.0
+    Phi[1:, :1] = Bd
+    Phi[1:, 1:] = Ad
+    Gamma = np.vstack([[[T]], Bd * T])  # this tick's command is in the setpoint held over the period
+    return Phi, Gamma, np.array([[0.0, 1.0, 0.0]])
 
 
 def _controller(law_type: str, gains: tuple[float, ...], T: float):
@@ -108,8 +120,8 @@ def _controller(law_type: str, gains: tuple[float, ...], T: float):
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[-ki]])
     if law_type == "PI":
         kp, ki = gains
-        # state m_k = e_{k-1} = -F_{k-1};  u = kp (e_k - m_k)/T + ki e_k
-        return (np.array([[0.0]]), np.array([[-1.0]]), np.array([[-kp / T]]),
+        # state m_k = F_{k-1};  u = -kp (F_k - m_k)/T + ki e_k  (e_k = -F_k)
+        return (np.array([[0.0]]), np.array([[1.0]]), np.array([[kp / T]]),
                 np.array([[-(kp / T + ki)]]))
     if law_type == "state_feedback":
         g1, g2, g3 = gains
@@ -211,7 +223,7 @@ def step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0) 
     T = model.period
     p = np.zeros((3, 1))
     queue = [0.0] * model.delay
-    e_prev, F_hist = 0.0, [0.0, 0.0]  # PI starts with zero error history (laws.md)
+    F_hist = [0.0, 0.0]  # at rest in contact: F_{-1} = F_{-2} = F_0 = 0 (laws.md)
     out = []
     for _ in range(int(round(seconds / T)) + 1):
         F = float((C @ p)[0, 0])
@@ -220,11 +232,11 @@ def step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0) 
         if law_type == "I":
             u = gains[0] * e
         elif law_type == "PI":
-            u = gains[0] * (e - e_prev) / T + gains[1] * e
+            u = -gains[0] * (F - F_hist[0]) / T + gains[1] * e  # P on the measured force
         else:
             g1, g2, g3 = gains
             u = g1 * e - g2 * (F - F_hist[0]) / T - g3 * (F - 2 * F_hist[0] + F_hist[1]) / T ** 2
-        e_prev, F_hist = e, [F, F_hist[0]]
+        F_hist = [F, F_hist[0]]
         queue.append(u)
         applied = queue.pop(0)
         p = Phi @ p + Gam * applied

@@ -26,7 +26,7 @@ __all__ = ["Session", "main"]
 
 def main(file: str | None = None, *, world: str | None = None, seed: int = 0,
          backend: str = "pymunk", json_lines: bool = False, strict: bool = False,
-         echo: bool = False, interactive: bool | None = None, stdin=None, stdout=None,
+         echo: bool = False, max_time: float | None = None, interactive: bool | None = None, stdin=None, stdout=None,
          stderr=None) -> int:
     """Run a REPL session; the exit code (0 at the end of input, 2 with ``strict`` on an error)."""
     stdin = stdin or sys.stdin
@@ -46,11 +46,11 @@ def main(file: str | None = None, *, world: str | None = None, seed: int = 0,
         stdout.flush()
 
     if interactive:
-        session = Session(world or "wall", seed=seed, backend=backend)
+        session = Session(world or "wall", seed=seed, backend=backend, max_time=max_time)
     else:
         session = Session(world or "wall", out=write(stderr if json_lines else stdout),
                           err=write(stderr), json_out=json_out if json_lines else None,
-                          seed=seed, backend=backend)
+                          seed=seed, backend=backend, max_time=max_time)
     if file:
         ok = session.submit(f":load {_quote(file)}")
         if strict and not ok:

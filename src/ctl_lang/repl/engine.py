@@ -114,11 +114,20 @@ def write_trace(result, path: str) -> None:
     result.trace.write_csv(path)
 
 
-def write_plot(result, path: str, plan=None) -> None:
+def write_plot(result, path: str, plan=None, *, title: str | None = None,
+               base_dir: str | None = None, lines=None) -> None:
     """Draw the run's traces (force and velocity per direction, tool path) into a PNG — the
-    same picture as ``ctl run --plot``."""
+    same picture as ``ctl run --plot``. ``lines(session_line) -> line`` renumbers the moves'
+    lines into the text the person typed."""
+    import dataclasses
+
     from ..runtime.plot import plot_run
-    plot_run(result, path, plan=plan)
+    if lines is not None and dataclasses.is_dataclass(result):
+        moves = [m._replace(line=lines(m.line),
+                            fired_line=lines(m.fired_line) if m.fired_line else m.fired_line)
+                 if hasattr(m, "_replace") else m for m in result.moves]
+        result = dataclasses.replace(result, moves=moves)
+    plot_run(result, path, plan=plan, title=title, base_dir=base_dir)
 
 
 def format_program(program, source: str | None = None) -> str:

@@ -79,8 +79,12 @@ def fired_until(rec, m) -> Optional[tuple[int, str, str, int]]:
         if index is None:
             index = next((i for i, u in enumerate(lines) if u.span.line == m.fired_line), None)
         if index is not None and 0 <= index < len(lines):
-            sp = lines[index].span
-            text = re.sub(r"\s+", " ", rec.combined.text[sp.start_pos:sp.end_pos]).strip()
+            node = lines[index]
+            sp, end = node.span, node.span.end_pos
+            if node.outcome.span.start_pos > node.cond.span.end_pos:
+                end = node.outcome.span.start_pos  # the condition, not its `=> outcome`
+            text = re.sub(r"\s+", " ", rec.combined.text[sp.start_pos:end]).strip()
+            text = text[:-2].rstrip() if text.endswith("=>") else text
             if not move.until.block and text.startswith("until "):
                 text = text[len("until "):]  # a one-line until: its span starts at the keyword
             return index, text, file, line
@@ -102,14 +106,13 @@ def execution_text(rec) -> str:
     entry = rec.entry
     what = "move" if isinstance(entry.node, ast.MoveStmt) else f"run {entry.node.task}"
     if rec.interrupted and not rec.moves:
-        return f"[{entry.number}] {what}: stopped by Ctrl-C (zero velocity commanded)"
+        return f"[{entry.number}] {what} → safe stop: interrupted (Ctrl-C), zero velocity commanded"
     moves = rec.moves
     if not moves:
         return f"[{entry.number}] {what}: no move ran"
     overall = getattr(rec.result, "outcome", None) or moves[-1].outcome
     message = getattr(rec.result, "message", "") or moves[-1].message
-    if rec.interrupted:
-        overall, message = "stopped", "Ctrl-C"
+
     lines = []
     t0, t1 = moves[0].t_start, moves[-1].t_end
     if len(moves) == 1 and isinstance(entry.node, ast.MoveStmt):

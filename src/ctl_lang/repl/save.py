@@ -270,8 +270,8 @@ def _notes(session, episode) -> list[str]:
     for i, rec in enumerate(episode):
         last = i == len(episode) - 1
         if rec.interrupted:
-            notes.append(f"[{rec.entry.number}] was stopped by Ctrl-C: the program runs it to its until "
-                         "condition, so what follows may differ")
+            notes.append(f"[{rec.entry.number}] was stopped by Ctrl-C or --max-time: `ctl run` runs it to its "
+                         "until condition" + ("" if last else ", so what follows may differ"))
         elif not last and any(m.outcome in ("fail", "stopped") for m in rec.moves):
             notes.append(f"[{rec.entry.number}] ended in {rec.moves[-1].outcome}: `ctl run` stops there and "
                          "does not replay the executions after it (:undo it to drop it)")

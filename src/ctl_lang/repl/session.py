@@ -94,7 +94,7 @@ class Record:
     combined: Optional["Combined"] = None
     result: Any = None  # exec: the RunResult
     moves: list = field(default_factory=list)  # exec: engine.MoveRecord per move
-    interrupted: bool = False  # exec: stopped by Ctrl-C
+    interrupted: bool = False  # exec: stopped by Ctrl-C or by --max-time (cannot be replayed exactly)
     resets: bool = False  # def: it changed the world or the robot, so the world was reset
 
 
@@ -163,7 +163,7 @@ class Session:
     def __init__(self, world: str = "wall", *, out: Callable[[str], None] = print,
                  err: Callable[[str], None] | None = None,
                  json_out: Callable[[dict], None] | None = None,
-                 seed: int = 0, backend: str = "pymunk"):
+                 seed: int = 0, backend: str = "pymunk", max_time: float | None = None):
         self.out = out
         self.err = err or out
         self.json_out = json_out
@@ -178,6 +178,7 @@ class Session:
         self.rejected = 0  # entries that were not accepted (for --strict)
         self.quit = False
         self.progress = None  # progress(t, move_index) during a run (the terminal sets it)
+        self.max_time = max_time  # s of simulated time one entry may run (None: no limit)
         self.base_world = self._base_world(world)
 
     # ---- definitions and episode ----------------------------------------------------------
@@ -336,6 +337,8 @@ class Session:
         backend = self._ensure_backend()
         try:
             options = {"progress": self.progress} if self.progress else {}
+            if self.max_time is not None:  # the executor's limit is on the backend's clock
+                options["max_time"] = engine.read_state(backend).t + self.max_time
             if self.progress is not None and hasattr(self.progress, "start"):
                 self.progress.start(len(rec.plan.sequence))
             try:
@@ -352,7 +355,12 @@ class Session:
             return
         self.carry = getattr(rec.result, "carry", None)
         rec.moves = engine.move_records(rec.result)
-        rec.interrupted = getattr(rec.result, "cause", None) == "interrupted"
+        cause = getattr(rec.result, "cause", None)
+        rec.interrupted = cause in ("interrupted", "time limit")
+        if cause == "time limit" and rec.moves and self.max_time is not None:
+            # the executor's limit is absolute backend time; say it as the person gave it
+            rec.moves[-1] = replace(rec.moves[-1], message=f"safe stop: --max-time {self.max_time:g} s reached")
+            rec.result.message = rec.moves[-1].message
 
     def _replay(self) -> None:
         """Rebuild the world state: start state, then the episode's moves again, quietly."""
@@ -521,7 +529,12 @@ class Session:
         if result is None:
             return False
         try:
-            engine.write_plot(result, path, self.last.plan)
+            rec = self.last
+            head = " ".join(rec.entry.text.split("\n")[0].split())
+            engine.write_plot(result, path, rec.plan, base_dir=self._base_dir(),
+                              title=f"ctl repl [{rec.entry.number}] {head}  —  {result.outcome}: "
+                                    f"{result.message}",
+                              lines=lambda line: report._where(rec.combined, line)[1])
         except ImportError as exc:
             self._error(render([Diagnostic(f"cannot draw: {exc}", file=":plot")]))
             return False

@@ -6,9 +6,10 @@ Two models, both from the paper's one-dimensional scheme (Fig. 3):
 * :func:`position_step_rise` — the 0-90 % rise time of the identified position loop
   ``h(s) = wp² / (s² + 2 zp wp s + wp²)`` (eq. 6), in closed form;
 * :func:`force_loop` — the sampled external force loop: the force law in position form
-  ``x_d = c (kp e + ki ∫e)`` (eq. 11; eq. 8 for I with kp = 0) evaluated at the control rate,
-  its output sent as a velocity held over one period (what the robot integrates), the
-  position loop ``h(s)`` integrated exactly between samples, a rigid (optionally moving) wall
+  ``x_d = c (kp (b F_d − F) + ki ∫e)`` (eq. 11 with setpoint weight b, 0 as the runtime runs
+  it; eq. 8 for I with kp = 0) evaluated at the control rate, each new position setpoint applied
+  as a step at the tick and held over the period (what the robot's joint controllers receive),
+  the position loop ``h(s)`` integrated exactly between samples, a rigid (optionally moving) wall
   behind a passive compliance ``c = 1/k0``: ``F = k0 max(0, x - x0)``, and an optional step
   force disturbance in the actuation, seen through a PD position servo of gain
   ``k_pp = m wp²`` (eq. 19).
@@ -58,27 +59,29 @@ class LoopResponse:
 
 
 def _discretize(omega: float, zeta: float, period: float):
-    """Exact zero-order-hold discretization of [x, xdot, x_d] driven by the velocity v."""
+    """One period of [x, xdot, x_d] with the setpoint x_d held (it steps at the tick, not here).
+
+    Returns (Phi, dis): the state after a period, and the response to a constant acceleration
+    disturbance of the servo over the period.
+    """
     from scipy.linalg import expm
 
     a = np.array([[0.0, 1.0, 0.0],
                   [-omega ** 2, -2 * zeta * omega, omega ** 2],
                   [0.0, 0.0, 0.0]])
-    b = np.array([[0.0], [0.0], [1.0]])
     d = np.array([[0.0], [1.0], [0.0]])  # an acceleration disturbance on the servo
     h = period
-    m = np.zeros((5, 5))
+    m = np.zeros((4, 4))
     m[:3, :3] = a * h
-    m[:3, 3:4] = b * h
-    m[:3, 4:5] = d * h
+    m[:3, 3:4] = d * h
     e = expm(m)
-    return e[:3, :3], e[:3, 3], e[:3, 4]
+    return e[:3, :3], e[:3, 3]
 
 
 def force_loop(*, kp: float, ki: float, compliance: float, force: float, omega: float = 11.0,
                zeta: float = 0.75, rate: float = 50.0, gap: float = 0.0, duration: float = 2.0,
                wall_velocity: float = 0.0, disturbance: float = 0.0, disturbance_at: float = 0.0,
-               servo_stiffness: float = 0.0, setpoint_weight: float = 1.0,
+               servo_stiffness: float = 0.0, setpoint_weight: float = 0.0,
                delay: int = 0) -> LoopResponse:
     """The sampled external force loop of the paper against a wall (see the module docstring).
 
@@ -87,12 +90,13 @@ def force_loop(*, kp: float, ki: float, compliance: float, force: float, omega: 
     step force in the actuation from ``disturbance_at`` on, acting on a position servo of
     stiffness ``servo_stiffness`` (N/mm) — it deflects the robot by F/k_pp in steady state,
     filtered by h(s) (eq. 19). ``setpoint_weight`` b lets the proportional term act on
-    ``b·F_d - F``: 1 is eq. 11 as written (the setpoint step kicks the position setpoint by
-    ``c·kp·F_d`` at once), 0 a law whose proportional part sees the measured force only.
+    ``b·F_d - F``: 0 (the default) is the law the runtime executes (laws.md: the proportional
+    part sees the measured force only), 1 eq. 11 in error form (a setpoint step kicks the
+    position setpoint by ``c·kp·F_d`` at once).
     ``delay`` is the computation delay in ticks (the command of tick k acts from tick k+delay).
     """
     period = 1.0 / rate
-    phi, gam, dis = _discretize(omega, zeta, period)
+    phi, dis = _discretize(omega, zeta, period)
     k0 = 1.0 / compliance
     n = int(round(duration * rate)) + 1
     t = np.arange(n) * period
@@ -115,7 +119,9 @@ def force_loop(*, kp: float, ki: float, compliance: float, force: float, omega: 
         queue.append(u)
         v = queue.pop(0)  # the command that acts over this period
         f_out[k], x_out[k], v_out[k] = f, z[0], u
-        # between ticks the contact does not act on the robot (assumption 1 of §4.1), so the
-        # whole period is one exact step of the linear position loop
-        z = phi @ z + gam * v + dis * (accel if t[k] >= disturbance_at else 0.0)
+        # the new setpoint x_d + T·v steps at the tick and is held; between ticks the contact
+        # does not act on the robot (assumption 1 of §4.1), so the whole period is one exact
+        # step of the linear position loop
+        z[2] += period * v
+        z = phi @ z + dis * (accel if t[k] >= disturbance_at else 0.0)
     return LoopResponse(t, f_out, x_out, v_out)

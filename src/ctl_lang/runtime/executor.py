@@ -135,7 +135,7 @@ def execute(plan, backend, *, seed: int = 0, base_dir: Optional[str] = None,
             trace_path: Optional[str] = None, reset: bool = True, carry: Optional[Carry] = None,
             watchdog: Optional[float] = None, progress: Optional[Callable[[float, int], None]] = None,
             max_time: Optional[float] = None, options: Optional[BackendOptions] = None,
-            delay: int = 0) -> RunResult:
+            delay: Optional[int] = None) -> RunResult:
     """Run ``plan.sequence`` against ``backend``; returns a :class:`RunResult` (never raises for
     a fault or Ctrl-C: those give outcome ``stopped``).
 
@@ -146,9 +146,9 @@ def execute(plan, backend, *, seed: int = 0, base_dir: Optional[str] = None,
     ``watchdog``: seconds of wall clock a tick may take (default ``max(10 T, 0.5 s)``; 0: off).
     ``progress(t, move_index)`` is called about every 0.1 s of wall clock. ``max_time``: stop
     (outcome ``stopped``, cause ``time limit``) when a run goes beyond this much backend time.
-    ``delay``: ticks between a reading and the command computed from it (0: sent at once, as
-    a simulation allows; ``plan.robot.delay`` is what the compiler's stability check assumes —
-    pass it here to run with that computation delay).
+    ``delay``: ticks between a reading and the command computed from it; by default
+    ``plan.robot.delay``, the delay the compiler's stability check assumed (0: the command is
+    sent in the tick of its reading — the paper's robot has negligible dead time, §5).
     """
     if reset:
         backend.reset(options or BackendOptions(robot=plan.robot, world=plan.world, seed=seed,
@@ -156,6 +156,8 @@ def execute(plan, backend, *, seed: int = 0, base_dir: Optional[str] = None,
     if getattr(backend, "space", "planar") != "planar":
         raise CtlRuntimeError(Diagnostic(f"the runtime drives planar backends; this one is "
                                          f"{backend.space!r}", file=plan.source))
+    if delay is None:
+        delay = getattr(plan.robot, "delay", 0)
     runner = _Runner(plan, backend, trace_path, carry or Carry(), watchdog, progress, max_time, delay)
     return runner.run()
 
@@ -476,9 +478,13 @@ class _Runner:
                     a, b = law.a, law.b
 
                     def pi(tm):
-                        e = fd - S[slot]
-                        v = a * (e - law.e_prev) + b * e
+                        # laws.PILaw.update: the P term on the measured force (setpoint weight 0)
+                        F = S[slot]
+                        e = fd - F
+                        Fp = law.F_prev
+                        v = b * e if Fp is None else b * e - a * (F - Fp)
                         law.e_prev = e
+                        law.F_prev = F
                         return v
                     return pi
                 return lambda tm: update(fd - S[slot], S[slot])

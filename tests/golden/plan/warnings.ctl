@@ -10,6 +10,6 @@ move compliantly in f {
 } until y force > 35 N => done
 move compliantly in f {
     x: velocity 0 mm/s
-    y: force 5 N using I(ki = 11 /s)
+    y: force 5 N using I(ki = 13 /s)
     az: velocity 0 rad/s
 } until time > 1 s => done
