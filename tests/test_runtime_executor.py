@@ -79,8 +79,9 @@ def test_ramped_setpoint_is_followed():
     assert tr["sp_y"][0] == pytest.approx(2.0)
     mid = np.argmin(abs(tr["t"] - 1.5))
     assert tr["sp_y"][mid] == pytest.approx(11.0, abs=0.1)
-    # the wall does not move: a ramp of 6 N/s is a ramp x0 seen from the law: error 6 N/s * c / K_vx
-    assert tr["fy"][mid] == pytest.approx(11.0 - 6.0 * C0 / (C0 * 11.0), abs=0.15)
+    # the wall does not move; the PI (kp 1, ki 11 /s) has its P term on the measured force, so
+    # a setpoint ramp of 6 N/s lags by 6 N/s * (1 + kp) / ki (laws.md; the error form: 6/ki)
+    assert tr["fy"][mid] == pytest.approx(11.0 - 6.0 * (1.0 + 1.0) / 11.0, abs=0.15)
     assert tr["fy"][-1] == pytest.approx(20.0, abs=0.05)
 
 

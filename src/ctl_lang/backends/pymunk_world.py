@@ -22,8 +22,10 @@ What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in 
    §3.6, bounded by ``k0·Δx`` (eq. 21: the robot turns back before it completes the count).
    The encoders measure along axes turned by ``encoder_angle`` (30° by default) from the world
    axes, standing for the joint axes of a real arm: whenever the tool moves in the plane, both
-   encoder axes move, the quantisation dithers and no limit cycle forms (the paper's dynamic
-   case, Fig. 12). Contact forces do not disturb the loop (the paper assumes they are
+   encoder axes move and the rounding dithers instead of locking into a cycle (the paper's
+   dynamic case, Fig. 12). Not perfectly: the 50 Hz setpoints rounded to counts alias into a
+   slow ripple of a fraction of ``k0·Δx`` (measured 0.02–0.05 N on the contour's straight parts
+   at 10 mm/s with 0.1 mm, see ``ctl reproduce`` claim 8b). Contact forces do not disturb the loop (the paper assumes they are
    compensated); an actuation disturbance force ``F`` (world parameters ``disturbance``,
    ``disturbance_at``) enters as a position offset ``F / k_pp`` (``servo_stiffness``, default
    100 N/mm) along the tool's start +y, as in eq. (19).

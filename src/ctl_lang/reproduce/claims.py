@@ -201,20 +201,20 @@ def _approach(data: RunData) -> tuple[float, float, float]:
 
 
 def _position_step(data: RunData) -> tuple[float, float, float]:
-    """(90 % rise time, step size, middle of the setpoint ramp) of the position-step run.
+    """(90 % rise time, step size, time of the equivalent ideal step) of the position-step run.
 
-    The setpoint the robot received (trace column ``cmd_y``) ramps over the pulse's periods;
-    time counts from the middle of that ramp, where an ideal step would have been.
+    The setpoint the robot received (trace column ``cmd_y``: the setpoint held over the period
+    that ends at the row's time) steps at the start of each period of the velocity pulse; time
+    counts from the centroid of those steps (weighted by their size), where one ideal step of
+    the whole size would have been.
     """
     t, y, cmd = data.trace["t"], data.trace["y"], data.trace["cmd_y"]
-    moving = np.nonzero(np.abs(cmd - cmd[0]) > 1e-9)[0]
+    steps = np.diff(cmd)
+    moving = np.nonzero(np.abs(steps) > 1e-9)[0]  # row j+1 holds a new setpoint, taken at t[j]
     if len(moving) == 0:
         return math.nan, 0.0, math.nan
     step = float(cmd[-1] - cmd[0])
-    done = np.nonzero(np.abs(cmd - cmd[-1]) <= 1e-9 * max(1.0, abs(step)))[0]
-    t_start = float(t[moving[0] - 1]) if moving[0] > 0 else float(t[0])
-    t_end = float(t[done[0]])
-    middle = 0.5 * (t_start + t_end)
+    middle = float(np.sum(t[moving] * steps[moving]) / np.sum(steps[moving]))
     return an.rise_time(t, y - y[0], step, t0=middle), step, middle
 
 
@@ -326,7 +326,8 @@ def _judge_collision(results, quick):
     predicted = an.overshoot(model.force, F_D)
     fine = _model_loop(data, gap=gap, duration=3.0, rate=2000.0)  # near the continuous limit
     return Verdict(100 * predicted, 100 * over, None, _ok(over) and over < 0.20,
-                   f"theory: the linear loop of eq. 11 at 50 Hz with a unilateral contact; in "
+                   f"theory: the linear loop (eq. 11, P term on the measured force, position "
+                   f"setpoint held over the period) at 50 Hz with a unilateral contact; in "
                    f"continuous time (2 kHz) it gives {100 * an.overshoot(fine.force, F_D):.0f} %")
 
 
