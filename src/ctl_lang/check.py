@@ -412,17 +412,8 @@ class _Checker:
         self.error(node, f"unknown name `{node.id}`", hint, code="unknown-name")
 
     def _value(self, expr: ast.Node, scope: dict[str, _Sym]) -> Optional[Value]:
-        if not is_constant(expr):
-            return None
-        values = {}
-        for node in ast.walk(expr):
-            if isinstance(node, ast.Name):
-                sym = scope.get(node.id)
-                if sym is None or sym.value is None:
-                    return None
-                values[node.id] = sym.value
         try:
-            return evaluate(expr, values)
+            return _constant_value(expr, scope)
         except DimensionError as exc:
             self.error(exc.node, exc.message, exc.hint, code="range")
             return None
@@ -972,7 +963,11 @@ def _views(cond: ast.Node, checker: _Checker, scope) -> tuple[bool, bool]:
     return (True, False)
 
 
-def _quiet_value(expr: ast.Node, scope) -> Optional[float]:
+def _constant_value(expr: ast.Node, scope) -> Optional[Value]:
+    """The value of ``expr`` when it is a constant whose names are all known, else None.
+
+    Raises :class:`DimensionError` for a constant that cannot be evaluated (division by zero).
+    """
     if not is_constant(expr):
         return None
     values = {}
@@ -982,12 +977,16 @@ def _quiet_value(expr: ast.Node, scope) -> Optional[float]:
             if sym is None or sym.value is None:
                 return None
             values[node.id] = sym.value
+    return evaluate(expr, values)
+
+
+def _quiet_value(expr: ast.Node, scope) -> Optional[float]:
+    """Like :func:`_constant_value`, as a magnitude, and None instead of an error."""
     try:
-        return evaluate(expr, values).magnitude
+        value = _constant_value(expr, scope)
     except DimensionError:
         return None
-    except Exception:
-        return None
+    return None if value is None else value.magnitude
 
 
 def _compare(a: float, op: str, b: float) -> bool:

@@ -134,7 +134,7 @@ class Lowerer:
         except _Abort:
             sequence, tasks = [], {}
         if self.errors:
-            raise CtlSemanticError(_dedupe_diagnostics(self.errors), source=self.text or None)
+            raise CtlSemanticError(_dedupe(self.errors), source=self.text or None)
         warnings = list(self.global_warnings)
         for move in [*sequence, *(m for moves in tasks.values() for m in moves)]:
             warnings.extend(move.warnings)
@@ -781,21 +781,17 @@ def _law_text(law: LawPlan) -> str:
     return f"state_feedback g1 {g1:.3g} /s, g2 {g2:.3g}, g3 {g3:.3g} s"
 
 
-def _dedupe_warnings(warnings: Iterable[Warning_]) -> list[Warning_]:
+def _dedupe(items):
+    """Warnings or diagnostics without repeats (same place, same message), in order."""
     seen, out = set(), []
-    for w in warnings:
-        key = (w.line, w.col, w.message)
+    for item in items:
+        key = (item.line, item.col, item.message)
         if key not in seen:
             seen.add(key)
-            out.append(w)
-    return sorted(out, key=lambda w: (w.line, w.col))
-
-
-def _dedupe_diagnostics(diagnostics: Iterable[Diagnostic]) -> list[Diagnostic]:
-    seen, out = set(), []
-    for d in diagnostics:
-        key = (d.line, d.col, d.message)
-        if key not in seen:
-            seen.add(key)
-            out.append(d)
+            out.append(item)
     return out
+
+
+def _dedupe_warnings(warnings: Iterable[Warning_]) -> list[Warning_]:
+    return sorted(_dedupe(warnings), key=lambda w: (w.line, w.col))
+
