@@ -25,11 +25,7 @@ from ctl_lang.reproduce.analysis import overshoot, rise_time
 from ctl_lang.reproduce.runner import Run, experiment_text, run_all, run_one
 
 # Claims the runtime does not reproduce today, and why (see notes/reproduce_needs.md).
-KNOWN_GAPS = {
-    "8b": "moving along the contour's straight parts, the 50 Hz position-setpoint staircase "
-          "quantised to counts aliases into a ~2 Hz force ripple of 0.02-0.05 N, as large as "
-          "the static limit cycle (0.045 N): nothing measurable goes away when moving",
-}
+KNOWN_GAPS: dict[str, str] = {}
 
 
 @pytest.fixture(scope="module")

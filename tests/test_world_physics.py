@@ -164,6 +164,33 @@ def test_resolution_makes_sustained_bounded_limit_cycles(res):
     assert forces.max() - forces.min() < 0.01 * k * res  # no resolution: no limit cycle
 
 
+def _slide(servo_rate, vx, res=0.1, ticks=450):
+    """Press 10 N on the wall while sliding along it at ``vx``; the force over the last 4 s."""
+    backend = PymunkBackend(servo_rate=servo_rate)
+    backend.reset(BackendOptions(RobotPlan(resolution=res), WorldPlan(name="wall", params={"gap": 0.5 * res})))
+    c, T, wp = 1.0 / backend.stiffness[1], backend.period, 11.0
+    F_prev, out = None, []
+    for _ in range(ticks):
+        F = backend.read().wrench.fy
+        vy = c * (wp * (10.0 - F) - (F - (F if F_prev is None else F_prev)) / T)
+        F_prev = F
+        backend.command(Twist(vx, vy, 0.0))
+        backend.step()
+        out.append(backend.read().wrench.fy)
+    return np.array(out[ticks - 200:])
+
+
+def test_an_interpolating_servo_averages_the_counts_out_while_moving():
+    # the joint servos at 1 kHz: static, the force limit-cycles; sliding along the wall at
+    # 10 mm/s both (turned) encoder axes cross counts many times per period: no cycle left
+    k = 1 / 0.32
+    static, moving = np.ptp(_slide(1000.0, 0.0)), np.ptp(_slide(1000.0, 10.0))
+    assert 0.1 * k * 0.1 < static <= k * 0.1
+    assert moving < 0.25 * static
+    # rounding only the 50 Hz setpoints (one servo tick per period) aliases: as large as static
+    assert np.ptp(_slide(50.0, 10.0)) > 0.5 * static
+
+
 def test_resolution_quantises_the_reported_pose_on_the_turned_encoder_axes():
     res = 0.1
     backend = make("wall", {"gap": 0.0}, resolution=res)
@@ -171,10 +198,16 @@ def test_resolution_quantises_the_reported_pose_on_the_turned_encoder_axes():
     for st in hold_force(backend, 10.0, 20, law="I"):
         a, b = c * st.pose.x + s * st.pose.y, c * st.pose.y - s * st.pose.x
         assert abs(a / res - round(a / res)) < 1e-9 and abs(b / res - round(b / res)) < 1e-9
-    # the robot rests on the lattice of counts: the flange settles on a lattice point
-    flange = backend.read().flange
-    a, b = c * flange.x + s * flange.y, c * flange.y - s * flange.x
-    assert min(abs(a / res - round(a / res)), abs(b / res - round(b / res))) < 0.2
+    # the robot rests on the lattice of counts: once the force has settled (2-3 s), the servo
+    # holds one encoder axis on a count while the other limit-cycles between two
+    hold_force(backend, 10.0, 80, law="I")
+    off = []
+    for st in hold_force(backend, 10.0, 50, law="I"):
+        a, b = c * st.flange.x + s * st.flange.y, c * st.flange.y - s * st.flange.x
+        off.append((abs(a / res - round(a / res)), abs(b / res - round(b / res))))
+    off = np.array(off)
+    assert off.max(axis=0).min() < 0.02
+    assert off.max(axis=0).max() > 0.1  # the other axis moves: not one lattice point for ever
 
 
 def test_noise_is_reproducible_per_seed():

@@ -14,19 +14,24 @@ What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in 
    substep rate (2 kHz by default). Without a position resolution the loop is integrated exactly
    (closed form for the held input), as a few precomputed coefficient rows applied once per
    period. With a resolution ``Δx`` the joint controllers work in encoder counts, as a real
-   robot's do: the setpoint they receive is rounded to a count, ``Q(x_d)``, and the servo holds
-   that count. The robot can only rest on the lattice of counts, so a static contact can only
-   take the forces ``k0·(count − wall)``: when ``F_d`` lies between two of them, the external
+   robot's do. They run at their own rate (``servo_rate``, 1 kHz by default) and interpolate, as
+   industrial controllers do: over each control period the servo setpoint moves linearly from the
+   last 50 Hz setpoint to the new one (arriving at the period's end, so on average half a period
+   later than the held step of the exact path), and each servo tick rounds it to a count,
+   ``Q(x_d)``, and holds that count. The robot can only rest on the lattice of counts, so a
+   static contact can only take the forces ``k0·(count − wall)``: when ``F_d`` lies between two of them, the external
    loop's integrator drifts ``x_d`` until the next count, the robot moves towards it, the force
    passes ``F_d`` and the integrator drifts back — the static force limit cycle of the paper's
    §3.6, bounded by ``k0·Δx`` (eq. 21: the robot turns back before it completes the count).
    The encoders measure along axes turned by ``encoder_angle`` (30° by default) from the world
    axes, standing for the joint axes of a real arm: whenever the tool moves in the plane, both
-   encoder axes move and the rounding dithers instead of locking into a cycle (the paper's
-   dynamic case, Fig. 12). Not perfectly: the 50 Hz setpoints rounded to counts alias into a
-   slow ripple of a fraction of ``k0·Δx`` (measured 0.02–0.05 N on the contour's straight parts
-   at 10 mm/s with 0.1 mm, see ``ctl reproduce`` claim 8b). Contact forces do not disturb the loop (the paper assumes they are
-   compensated); an actuation disturbance force ``F`` (world parameters ``disturbance``,
+   encoder axes move, the interpolated setpoint crosses counts many times per control period and
+   the rounding error averages out in the position loop instead of locking into a cycle (the
+   paper's dynamic case, Fig. 12; ``ctl reproduce`` claim 8b: 0.001–0.005 N of ripple on the
+   contour's straight parts at 10 mm/s with 0.1 mm, against a 0.07 N static cycle). Rounding only
+   the 50 Hz setpoints (``servo_rate`` = the control rate, or 0) aliases instead: a slow ripple of
+   0.02–0.05 N, as large as the static cycle. Contact forces do not disturb the loop (the paper
+   assumes they are compensated); an actuation disturbance force ``F`` (world parameters ``disturbance``,
    ``disturbance_at``) enters as a position offset ``F / k_pp`` (``servo_stiffness``, default
    100 N/mm) along the tool's start +y, as in eq. (19).
 3. **Passive compliance and force sensor.** The flange is a kinematic pymunk body moved along the
@@ -48,7 +53,9 @@ when positive) is simulated exactly in its own frame; ``workpiece_offset()`` say
 Units inside: mm, N, s, rad, so mass is in N·s²/mm (= 1000 kg) and inertia in N·mm·s².
 Options (constructor keywords, or ``BackendOptions.extra`` with the same names):
 ``substep_rate`` (Hz, 2000), ``tool_frequency`` (rad/s, 250), ``tool_damping`` (0.7),
-``encoder_angle`` (rad, π/6: the encoder axes' angle to the world axes when a resolution is set).
+``encoder_angle`` (rad, π/6: the encoder axes' angle to the world axes when a resolution is set),
+``servo_rate`` (Hz, 1000: the joint servos' rate with a resolution; 0 rounds the control-rate
+setpoints, held over the period, as the exact path holds them).
 """
 
 from __future__ import annotations
@@ -125,10 +132,12 @@ class PymunkBackend:
     space = "planar"
 
     def __init__(self, substep_rate: float = 2000.0, tool_frequency: float = 250.0,
-                 tool_damping: float = 0.7, fast: bool = True, encoder_angle: float = math.pi / 6):
+                 tool_damping: float = 0.7, fast: bool = True, encoder_angle: float = math.pi / 6,
+                 servo_rate: float = 1000.0):
         self.period = 1.0 / 50.0
         self._defaults = {"substep_rate": substep_rate, "tool_frequency": tool_frequency,
-                          "tool_damping": tool_damping, "fast": fast, "encoder_angle": encoder_angle}
+                          "tool_damping": tool_damping, "fast": fast, "encoder_angle": encoder_angle,
+                          "servo_rate": servo_rate}
         self._space: Optional[pymunk.Space] = None
         self._closed = False
         self.world: Optional[World] = None
@@ -168,6 +177,7 @@ class PymunkBackend:
             raise BackendError("the pymunk world is not running: call reset() first")
         T = self.period
         r = self._twist
+        prev = self._xd
         xd = self._xd = (self._xd[0] + r[0] * T, self._xd[1] + r[1] * T, self._xd[2] + r[2] * T)
         u0 = list(xd)  # the setpoint held over this period
         if self._dist_offset and self._tick * T >= self._dist_at - 1e-9:
@@ -180,12 +190,16 @@ class PymunkBackend:
         # re-anchor: no drift between the loop and the kinematic body (in the workpiece's frame)
         fb.position = (p[0] - ox, p[1] - oy)
         fb.angle = p[2]
-        if self._resolution > 0:
+        if self._resolution > 0 and self._servo_ticks:
+            rows = self._servo_period(p, v, prev, xd, u0[0] - xd[0], u0[1] - xd[1])
+        elif self._resolution > 0:
             # the joint controllers take the setpoint in encoder counts (see the module docstring)
             qx, qy = self._quantise(xd[0], xd[1])
             u0[0] += qx - xd[0]
             u0[1] += qy - xd[1]
-        rows = (self._coef @ np.array((p, v, u0, self._minus_wp_vel))).tolist()
+            rows = (self._coef @ np.array((p, v, u0, self._minus_wp_vel))).tolist()
+        else:
+            rows = (self._coef @ np.array((p, v, u0, self._minus_wp_vel))).tolist()
         if self._step_fn is not None and not self._first:
             step, setv, setw = self._step_fn
             space, body, dt = sp._space, fb._body, self._dt
@@ -281,6 +295,19 @@ class PymunkBackend:
         # a fourth input, minus the workpiece velocity, shifts the flange velocities into the
         # workpiece's frame (see _build_space); the end state stays in the world frame
         self._coef = np.array([row + [1.0 if i < self._n else 0.0] for i, row in enumerate(rows)])
+        # the joint servos' own rate, for the position resolution (see _servo_period)
+        servo = float(opts["servo_rate"])
+        if not (servo >= 0 and math.isfinite(servo)):
+            raise BackendError(f"servo_rate must be >= 0 Hz, got {servo}")
+        if servo > 0:
+            ticks = max(1, round(servo / robot.rate))
+            while self._n % ticks:  # a whole number of substeps per servo tick
+                ticks -= 1
+            self._servo_ticks = ticks
+        else:
+            self._servo_ticks = 0
+        (s11, s12, _, _), (s21, s22, _, _) = loop_coefficients(robot.omega, robot.zeta, self._dt)
+        self._sub = ((s11, s12), (s21, s22))
         self._first = True
         self._step_fn = _fast_api() if opts["fast"] else None
         # tool body: the resonance with the stiffest spring at tool_frequency (stable at the
@@ -398,6 +425,41 @@ class PymunkBackend:
             self._tool.position = (x + deficit * nx, y + deficit * ny)
 
     # ---- the position resolution ----------------------------------------------------------------
+
+    def _servo_period(self, p, v, prev, new, dx: float, dy: float) -> list[list[float]]:
+        """One control period of the joint servos at ``servo_rate``, in encoder counts.
+
+        The interpolator moves the servo setpoint linearly from the last setpoint ``prev`` to the
+        new one ``new`` over the period (it arrives at the period's end); each servo tick rounds
+        its setpoint to counts and holds it over its substeps. Returns the rows of the held-input
+        path: the flange velocity per substep (workpiece frame), then the end position and
+        velocity (world frame). ``dx, dy`` is the disturbance offset, not quantised.
+        """
+        m, per = self._servo_ticks, self._n // self._servo_ticks
+        (a, b), (c, d) = self._sub  # one substep of h(s) with a held input: p' = a p + b v + (1-a) u
+        wvx, wvy, _ = self._minus_wp_vel
+        inv = 1.0 / self._dt
+        p, v = list(p), list(v)
+        rows = []
+        for j in range(1, m + 1):
+            f = j / m
+            u = [prev[i] + f * (new[i] - prev[i]) for i in range(3)]
+            qx, qy = self._quantise(u[0], u[1])
+            u[0], u[1] = qx + dx, qy + dy
+            for _ in range(per):
+                row = []
+                for i in range(3):
+                    e = p[i] - u[i]
+                    pn = u[i] + a * e + b * v[i]
+                    v[i] = c * e + d * v[i]
+                    row.append((pn - p[i]) * inv)
+                    p[i] = pn
+                row[0] += wvx
+                row[1] += wvy
+                rows.append(row)
+        rows.append(p)
+        rows.append(v)
+        return rows
 
     def _quantise(self, x: float, y: float) -> tuple[float, float]:
         """The nearest encoder lattice point: counts of ``Δx`` along the turned encoder axes."""

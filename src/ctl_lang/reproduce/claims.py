@@ -447,7 +447,7 @@ def _judge_limit_cycle_moving(results, quick):
     bound = RESOLUTION / _force_direction(res)["compliance"]
     straight = added["straight"]
     worst = max(straight) if straight else math.nan
-    text = "; ".join(f"{kind}s " + ", ".join(f"{v:.2f}" for v in vals) for kind, vals in added.items() if vals)
+    text = "; ".join(f"{kind}s " + ", ".join(f"{v:.3f}" for v in vals) for kind, vals in added.items() if vals)
     static = _need(results, STATIC_RES.key)
     t, fy = static.trace["t"], static.trace["fy"]
     static_cycle = an.peak_to_peak(fy[an.window(t, t[-1] - 2.0)])
@@ -458,8 +458,10 @@ def _judge_limit_cycle_moving(results, quick):
                    f"force ripple added by Δx = {RESOLUTION} mm at 10 mm/s (2-s peak-to-peak about "
                    f"the trend), per piece of the edge: {text} N; judged on the straight parts, where "
                    f"the tool moves at constant velocity (on the arcs the tangent passes the encoder "
-                   f"axes). Must be <= 25 % of k0·Δx = {bound:.2f} N and < half the static cycle "
-                   f"({static_cycle:.3f} N)")
+                   f"axes, which then stand still and cycle). Must be <= 25 % of k0·Δx = {bound:.2f} N "
+                   f"and < half the static cycle ({static_cycle:.3f} N). The joint servos round "
+                   f"to counts at 1 kHz while interpolating the 50 Hz setpoints: moving, the "
+                   f"rounding averages out")
 
 
 def _judge_moving_error(results, quick):
