@@ -189,14 +189,28 @@ def test_cli_json_and_exit_code(tmp_path):
     assert (tmp_path / "r" / "report.md").exists()
 
 
-def test_cli_exit_code_1_when_a_claim_fails(tmp_path):
-    if not KNOWN_GAPS:
-        pytest.skip("every claim holds")
-    gap = next(iter(KNOWN_GAPS))
-    proc = _ctl("reproduce", "--claims", gap, "--out", str(tmp_path), "--no-figures")
-    assert proc.returncode == 1
-    assert f"| {gap} |" in proc.stdout and "FAIL" in proc.stdout
-    assert f"failing: {gap}" in proc.stderr
+def test_cli_exit_code_1_when_a_claim_fails(tmp_path, monkeypatch, capsys):
+    # Every claim holds today, so hold claim 4's real runs to an impossible tolerance (an exact
+    # match with the paper's 56 mm/s) and check what the command reports and returns.
+    import dataclasses
+
+    from ctl_lang.cli import main
+    from ctl_lang.reproduce import claims as cl
+
+    real = next(c for c in cl.CLAIMS if c.id == "4")
+
+    def exact(results, quick):
+        verdict = real.judge(results, quick)
+        return dataclasses.replace(verdict, passed=verdict.rel_error == 0.0)
+
+    monkeypatch.setattr(cl, "CLAIMS", tuple(dataclasses.replace(c, judge=exact) if c.id == "4" else c
+                                            for c in cl.CLAIMS))
+    code = main(["reproduce", "--claims", "4", "--out", str(tmp_path), "--no-figures", "--workers", "1"])
+    out, err = capsys.readouterr()
+    assert code == 1
+    assert "| 4 |" in out and "FAIL" in out
+    assert "failing: 4" in err
+    assert "FAIL" in (tmp_path / "report.md").read_text()
 
 
 def test_cli_unknown_claim_is_a_usage_error(tmp_path):
