@@ -423,10 +423,22 @@ def node_classes() -> list[type[Node]]:
     return [cls for cls in Node.__subclasses__()]
 
 
+_CHILD_FIELDS: dict[type, tuple[str, ...]] = {}
+
+
+def _child_fields(cls: type) -> tuple[str, ...]:
+    """The fields of a node class that may hold nodes (looked up once per class: passes walk
+    the tree often, and ``dataclasses.fields`` is slow)."""
+    names = _CHILD_FIELDS.get(cls)
+    if names is None:
+        names = _CHILD_FIELDS[cls] = tuple(f.name for f in fields(cls) if f.name != "span")
+    return names
+
+
 def iter_children(node: Node):
     """Yield the direct child nodes of ``node`` in field order."""
-    for f in fields(node):
-        value = getattr(node, f.name)
+    for name in _child_fields(type(node)):
+        value = getattr(node, name)
         if isinstance(value, Node):
             yield value
         elif isinstance(value, tuple):
