@@ -314,3 +314,17 @@ def test_ctl_compile_reports_errors_with_file_line_col(tmp_path):
     assert "Traceback" not in out.stderr
     wrong = ctl("compile", "programs/contour.ctl", "-p", "speed=3 N")
     assert wrong.returncode == 2 and "-p speed=3 N" in wrong.stderr
+
+
+def test_a_missing_world_file_is_an_error_at_the_world_statement(tmp_path):
+    program = tmp_path / "p.ctl"
+    text = ('world "plate.toml"\nframe f { origin at tool  orientation tracked }\n'
+            "move compliantly in f { x: velocity 1 mm/s  y: force 1 N  az: velocity 0 rad/s } until time > 1 s\n")
+    program.write_text(text)
+    with pytest.raises(CtlSemanticError) as info:
+        lower(check(parse(text, str(program)), text, str(program)))
+    (record,) = info.value.records()
+    assert (record["line"], record["col"], record["message"]) == (1, 1, "no such world file: plate.toml")
+    # the same file next to the program is found (relative to the program's folder, not the cwd)
+    (tmp_path / "plate.toml").write_text('[[segment]]\na = [-100.0, 5.0]\nb = [100.0, 5.0]\n')
+    assert lower(check(parse(text, str(program)), text, str(program))).world.path == "plate.toml"

@@ -264,6 +264,16 @@ class Lowerer:
         for kw in node.params:  # Kwarg: handled here
             params[kw.name] = float(self._eval(kw.value, self.params).magnitude)
         self.world = WorldPlan(name=node.name, path=node.path, params=params, space=self.space)
+        if node.path is not None and not self._world_file_exists(node.path):
+            self._error(node, f"no such world file: {node.path}",
+                        "a relative path is read from the program's folder")
+
+    def _world_file_exists(self, path: str) -> bool:
+        from pathlib import Path
+        where = Path(path)
+        if not where.is_absolute() and self.path not in ("<input>", "<stdin>", "-"):
+            where = Path(self.path).parent / where
+        return where.is_file()
 
     def visit_RobotStmt(self, node: ast.RobotStmt):
         for item in node.items:
