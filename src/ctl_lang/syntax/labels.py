@@ -19,6 +19,7 @@ from ..errors import Diagnostic
 __all__ = ["diagnose", "EXAMPLES"]
 
 DIRECTIONS = ("x", "y", "z", "ax", "ay", "az")
+MEASUREMENTS = ("force", "velocity", "position", "displacement")
 
 # Labelled examples of common mistakes: each label maps to programs that make that mistake at
 # their last token. Lark matches a new error against the parser state these examples end in.
@@ -165,6 +166,10 @@ def diagnose(exc: UnexpectedInput, text: str, path: str) -> Diagnostic:
 
     label = _label(exc)
     keywords = _keyword_values(parser, expected)
+    if token.type == "NAME" and _prev_name(text, exc) in DIRECTIONS:
+        # `y forse > 3 N`: after a direction, a word is a measurement (Lark's state there has
+        # already reduced the direction to a name, so the measurements are not in `expected`)
+        keywords = keywords + list(MEASUREMENTS)
     close = difflib.get_close_matches(str(token), keywords, n=1, cutoff=0.6) if token.type == "NAME" else []
 
     unit = _unit_before(text, token)
