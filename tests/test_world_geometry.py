@@ -52,6 +52,23 @@ def test_contour_arc_length_of_points():
     assert world.arc_length((100.0, 0.0), offset=(0.0, -5.0)) == pytest.approx(100.0)
 
 
+def test_contour_arcs_collide_exactly_and_the_concave_one_also_has_pieces():
+    world = contour()
+    convex = [pc for pc in world.pieces if pc.kind == "arc" and pc.sweep > 0]
+    (concave,) = [pc for pc in world.pieces if pc.kind == "arc" and pc.sweep < 0]
+    assert world.discs == tuple((pc.centre, 80.0) for pc in convex)
+    assert world.hollows == ((concave.centre, 80.0, concave.angle0, concave.sweep),)
+    # the straight pieces of the hollow (for a tool that is not round) follow its circle
+    (chain,) = world.hollow_chains()
+    assert chain[0] == pytest.approx(concave.p0) and chain[-1] == pytest.approx(concave.p1)
+    assert len(chain) == 181
+    assert all(math.dist(p, concave.centre) == pytest.approx(80.0) for p in chain)
+    # the rest collides as straight pieces, none of them on the arcs
+    for piece in world.collision_chains():
+        for p in piece:
+            assert all(math.dist(p, pc.centre) >= 80.0 - 1e-9 for pc in (*convex, concave))
+
+
 def test_contour_plate_closes_far_from_the_start():
     (chain,) = contour().chains
     assert chain[0] == chain[-1]

@@ -262,6 +262,75 @@ def test_moving_contour_comes_at_the_tool():
     assert st.pose.y == pytest.approx(-2.0, abs=0.02)  # pushed back with the plate
 
 
+def _follow_contour(friction=0.0, speed=10.0, force=10.0, until=690.0):
+    """A hand-written PI force law with velocity tracking along the contour (paper §4, Fig. 12).
+
+    Returns per tick while following: arc length, the measured twist and the wrench in the task
+    frame, and the tracking estimate theta = atan2(v_ty, v_tx).
+    """
+    backend = make("contour", {"gap": 0.0, "friction": friction})
+    world, T, c = backend.world, backend.period, 1.0 / backend.stiffness[1]
+    phi, e_prev, since, rows = 0.0, 0.0, None, []
+    while True:
+        st = backend.read()
+        cp, sp = math.cos(phi), math.sin(phi)
+        fx, fy = cp * st.wrench.fx + sp * st.wrench.fy, cp * st.wrench.fy - sp * st.wrench.fx
+        tx, ty = cp * st.twist.vx + sp * st.twist.vy, cp * st.twist.vy - sp * st.twist.vx
+        e = force - fy
+        v_n = c * (8.3 * e + 0.75 * (e - e_prev) / T)
+        e_prev = e
+        v_t = w = 0.0
+        if since is None and fy > 0.9 * force:
+            since = st.t
+        if since is not None and st.t - since >= 0.2:
+            v_t = speed
+            w = math.atan2(ty, tx) if tx * tx + ty * ty > 1.0 else 0.0
+            s = world.arc_length((st.pose.x, st.pose.y))
+            rows.append((s, tx, ty, fx, fy, math.atan2(ty, tx)))
+            if s >= until:
+                break
+        backend.command(Twist(cp * v_t - sp * v_n, sp * v_t + cp * v_n, w))
+        backend.step()
+        phi += w * T
+    out = np.array(rows)
+    joins = np.array([p.s0 for p in world.pieces[1:]])
+    away = np.min(np.abs(out[:, :1] - joins[None, :]), axis=1) > 40.0  # settled after a joint
+    kinds = np.array([world.piece_at(v) for v in out[:, 0]])
+    return {name: out[:, i] for i, name in enumerate(("s", "vx", "vy", "fx", "fy", "theta"))} | {
+        "convex": (kinds == "convex") & away, "concave": (kinds == "concave") & away}
+
+
+@pytest.fixture(scope="module")
+def contour_follow():
+    return _follow_contour()
+
+
+def _chatter(run, kind, column):
+    """Std of the tick-to-tick change of ``column`` over the ticks on ``kind`` arcs."""
+    idx = np.flatnonzero(run[kind])
+    idx = idx[1:][np.diff(idx) == 1]
+    return float(np.std(run[column][idx] - run[column][idx - 1]))
+
+
+def test_the_measured_velocity_is_as_smooth_on_the_concave_arc_as_on_the_convex_one(contour_follow):
+    run = contour_follow
+    assert run["concave"].sum() > 300 and run["convex"].sum() > 300
+    # straight pieces of 1 degree chattered here: ~2 mm/s tick to tick, theta 6 mrad
+    for column, bound in (("vx", 0.01), ("vy", 0.01), ("theta", 1e-4)):
+        convex, concave = _chatter(run, "convex", column), _chatter(run, "concave", column)
+        assert convex < bound and concave < bound, (column, convex, concave)
+    # still pressing harder on the concave arc than on the convex one (paper eq. 25)
+    assert np.mean(run["fy"][run["concave"]]) > 10.3 > 9.7 > np.mean(run["fy"][run["convex"]])
+
+
+def test_friction_acts_on_the_concave_arc_as_on_the_convex_one(contour_follow):
+    rough = _follow_contour(friction=0.1)
+    for kind in ("convex", "concave"):
+        # Coulomb: the tangential force grows by friction * normal force
+        extra = np.mean(rough["fx"][rough[kind]]) - np.mean(contour_follow["fx"][contour_follow[kind]])
+        assert extra == pytest.approx(0.1 * np.mean(rough["fy"][rough[kind]]), rel=0.05), kind
+
+
 def test_actuation_disturbance_shifts_the_loop_by_force_over_servo_stiffness():
     backend = make("wall", {"gap": 0.0, "disturbance": 20.0, "disturbance_at": 1.0, "servo_stiffness": 50.0})
     for k in range(150):

@@ -42,6 +42,9 @@ What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in 
    compliance centre: the stylus centre, the peg's tip centre), so the tool turns about its tip.
    The force sensor reads the spring-damper wrench: the force the tool exerts on the environment,
    in world axes (+y when the tool presses a workpiece lying at +y); torque about the tool tip.
+   Curved workpiece edges collide exactly with a round tool: a convex arc is a static disc, a
+   concave arc (a world's ``hollows``) a one-sided slide joint keeping the tool tip inside its
+   circle (see ``_hollow``); straight pieces would kink the tool's path at every joint.
 4. **Measurement.** ``read()`` reports the tool tip pose (quantised by the resolution on the
    encoder axes), the tool
    twist (not quantised: a tachometer), the wrench plus Gaussian sensor noise (``noise`` std on
@@ -185,6 +188,8 @@ class PymunkBackend:
             u0[0] += self._dist_offset[0]
             u0[1] += self._dist_offset[1]
         fb, sp = self._flange, self._space
+        if self._hollows:
+            self._update_hollows()
         p, v = self._p, self._v
         ox, oy = self._offset(self._tick)
         # re-anchor: no drift between the loop and the kinematic body (in the workpiece's frame)
@@ -340,7 +345,9 @@ class PymunkBackend:
             disc.friction = world.friction
             disc.elasticity = 0.0
             shapes.append(disc)
-        for chain in world.collision_chains():
+        round_tool = world.tool.kind == "circle"
+        chains = world.collision_chains() + (() if round_tool else world.hollow_chains())
+        for chain in chains:
             closed = len(chain) > 2 and chain[0] == chain[-1]
             pts = list(chain[:-1]) if closed else list(chain)
             n = len(pts)
@@ -386,6 +393,8 @@ class PymunkBackend:
         # not be pushed into both walls
         self._settle_target = 0.25 * world.contact_slop if world.tool.kind == "circle" else 0.0
         self._space, self._tool, self._flange, self._workpiece = space, tool, flange, body
+        self._friction = world.friction
+        self._hollows = [self._hollow(body, tool, hollow, world) for hollow in world.hollows] if round_tool else []
         self._p = [start.x, start.y, start.az]
         self._v = [0.0, 0.0, 0.0]
         self._xd = (start.x, start.y, start.az)
@@ -423,6 +432,55 @@ class PymunkBackend:
         if deficit > 0:
             x, y = self._tool.position
             self._tool.position = (x + deficit * nx, y + deficit * ny)
+
+    def _hollow(self, body: pymunk.Body, tool: pymunk.Body, hollow, world: World) -> list:
+        """A concave arc for a round tool: a slide joint keeping the tool inside the circle.
+
+        pymunk's shapes are all convex, so a concave arc would be straight pieces, and the stylus
+        centre path would kink at every joint between them: each kink is a velocity jolt that
+        rings the tool's spring-damper, seen as chatter in the measured velocity. The arc's exact
+        contact is ``|tip - centre| <= R - r`` (r the stylus radius): a slide joint from the
+        centre to the tool tip, one-sided like a contact, acting only while the tool is over the
+        arc (:meth:`_update_hollows`). It holds the tool at the overlap the sliding contacts are
+        kept at (the top-up's target), so the force does not step where the arc meets its
+        neighbours. A joint has no friction: with friction a pivot joint with no position
+        correction resists the tool's sliding with at most ``friction * N`` (Coulomb), N the
+        joint's force of the last substep.
+        """
+        centre, radius, angle0, sweep = hollow
+        reach = radius - world.tool.radius + self._settle_target
+        joint = pymunk.SlideJoint(body, tool, centre, (0.0, 0.0), 0.0, reach)
+        joint.error_bias = _BIAS  # the contacts' 5 ms
+        drag = None
+        if world.friction > 0:
+            drag = pymunk.PivotJoint(body, tool, (0.0, 0.0), (0.0, 0.0))
+            drag.max_bias = 0.0  # velocity only: friction, no spring back to a place
+            drag.max_force = 0.0
+        # [joint, drag, centre, radius, start angle, sweep sign, |sweep|, in the space]
+        return [joint, drag, centre, radius, angle0, math.copysign(1.0, sweep), abs(sweep), False]
+
+    def _update_hollows(self) -> None:
+        """Once a period: each hollow's joint acts while the tool tip is over its arc.
+
+        Over the arc means at a polar angle inside the arc's sweep and no farther from the centre
+        than the arc (beyond, the tip would be inside the material: the sector reaches far past
+        the plate). Where the arc meets its neighbours they are tangent to it, so switching at the
+        start of a period, up to one period's travel late, misplaces the tool by (v·T)²/2R: below
+        a micrometre at 10 mm/s.
+        """
+        x, y = self._tool.position
+        space = self._space
+        for h in self._hollows:
+            joint, drag, (cx, cy), radius, angle0, sign, sweep, on = h
+            dx, dy = x - cx, y - cy
+            u = ((math.atan2(dy, dx) - angle0) * sign) % (2 * math.pi)
+            over = u <= sweep and dx * dx + dy * dy <= radius * radius
+            if over != on:
+                h[7] = over
+                parts = (joint,) if drag is None else (joint, drag)
+                space.add(*parts) if over else space.remove(*parts)
+            if over and drag is not None:
+                drag.max_force = self._friction * joint.impulse / self._dt
 
     # ---- the position resolution ----------------------------------------------------------------
 

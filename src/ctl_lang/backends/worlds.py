@@ -148,7 +148,10 @@ class World:
     ``chains`` are polylines in world coordinates (a chain whose last point equals its first is
     closed); ``params`` holds every parameter with defaults filled in (canonical units).
     ``discs`` are solid circles ``(centre, radius)``: a physics engine may model a convex arc by
-    one exactly instead of by straight pieces (see :meth:`collision_chains`).
+    one exactly instead of by straight pieces (see :meth:`collision_chains`). ``hollows`` are the
+    concave arcs ``(centre, radius, angle0, sweep)`` (the material lies outside the circle, over
+    the polar angles ``angle0 .. angle0 + sweep``): an engine may keep a round tool inside such a
+    circle exactly, or collide with :meth:`hollow_chains`, their straight pieces.
     """
 
     name: str
@@ -162,10 +165,16 @@ class World:
     # round a curve, whose straight steps drift it outwards, to stay in contact
     contact_slop: float = 0.05
     solid_chains: Optional[tuple[tuple[Point, ...], ...]] = None
+    hollows: tuple[tuple[Point, float, float, float], ...] = ()
 
     def collision_chains(self) -> tuple[tuple[Point, ...], ...]:
-        """The polylines to collide with: ``chains`` less the parts that ``discs`` stand for."""
+        """The polylines to collide with: ``chains`` less the parts ``discs`` and ``hollows`` stand for."""
         return self.chains if self.solid_chains is None else self.solid_chains
+
+    def hollow_chains(self) -> tuple[tuple[Point, ...], ...]:
+        """The ``hollows`` as polylines of pieces of at most ``ARC_STEP``, for an engine that needs them."""
+        return tuple(((c[0] + r * math.cos(a0), c[1] + r * math.sin(a0)), *_arc_points(c, r, a0, sweep))
+                     for c, r, a0, sweep in self.hollows)
 
     @property
     def friction(self) -> float:
@@ -360,17 +369,19 @@ def contour(**params: float) -> ContourWorld:
     # one closed chain: the traced edge, extended backwards past the start and past the end by a
     # margin, closed along x = -margin far from anything the stylus touches
     chain = [(-margin, y0)] + world.edge_path() + [(-margin, end[1]), (-margin, y0)]
-    # For collisions the convex arcs are exact discs: a stylus sliding round the corners between
-    # straight pieces drifts off them a little at each corner (the step is straight, the path
-    # round) and, once clear, falls back with a jolt; a disc has no corners. The discs' far halves
-    # lie inside the plate. The concave arc keeps its 1-degree pieces: there the drift is into
-    # the surface, which the contact solver pushes back out smoothly.
+    # For collisions the arcs are exact. The convex ones are discs (their far halves lie inside
+    # the plate): a stylus sliding round the corners between straight pieces drifts off them a
+    # little at each corner (the step is straight, the path round) and, once clear, falls back
+    # with a jolt; a disc has no corners. The concave one is a hollow, the inside of its circle:
+    # on straight pieces the stylus centre path has a 1 degree kink at every joint, and each kink
+    # is a velocity jolt that rings the tool's spring-damper, so the measured velocity chattered
+    # there (about 2 mm/s tick to tick at 10 mm/s) and so did the tracking estimate.
     convex = [pc for pc in pieces if pc.kind == "arc" and pc.sweep > 0]
     concave = [pc for pc in pieces if pc.kind == "arc" and pc.sweep < 0]
     back = (pt, end, (-margin, end[1]), (-margin, y0), (straight, y0))
-    concave_chain = (concave[0].p0, *_arc_points(concave[0].centre, r, concave[0].angle0, concave[0].sweep))
     return ContourWorld("contour", Pose(0.0, 0.0, 0.0), _stylus(), (tuple(chain),), p,
-                        discs=tuple((pc.centre, r) for pc in convex), solid_chains=(back, concave_chain),
+                        discs=tuple((pc.centre, r) for pc in convex), solid_chains=(back,),
+                        hollows=tuple((pc.centre, r, pc.angle0, pc.sweep) for pc in concave),
                         pieces=tuple(pieces), radius=r)
 
 

@@ -45,7 +45,7 @@ from ..errors import CtlRuntimeError, Diagnostic
 from ..expr import compile_expr
 from . import conditions as C
 from .laws import PILaw, make_force_law, make_track_law
-from .supervise import BackendHang, Fault, Limits, Watchdog, default_watchdog, nonfinite_fields
+from .supervise import BackendHang, CtrlC, Fault, Limits, Watchdog, default_watchdog, nonfinite_fields
 from .tracking import make_estimator
 from .trace import BLOCK, Trace, TraceWriter
 
@@ -174,6 +174,7 @@ class _Runner:
         self.limits = Limits(plan.robot.limits)
         self.delay = int(delay or 0)
         self.watchdog = Watchdog(default_watchdog(self.period) if watchdog is None else watchdog)
+        self.ctrl_c = CtrlC()
         self.progress = progress
         self.max_time = max_time
         self.S = [0.0] * C.N_SLOTS
@@ -187,7 +188,7 @@ class _Runner:
         outcome, message, cause = "done", "", None
         wall0 = time.perf_counter()
         try:
-            with self.watchdog:
+            with self.watchdog, self.ctrl_c:  # Ctrl-C: a flag the tick loop polls (supervise.py)
                 i = 0
                 while i < len(seq):
                     result = self._run_move(i, seq[i])
@@ -228,8 +229,8 @@ class _Runner:
         """Command zero velocity even if the backend is broken; record the stopped move."""
         self.carry.pending = []
         wd = self.watchdog
-        try:
-            with Watchdog(wd.timeout) as guard:  # a hung backend must not hang the stop as well
+        try:  # a Ctrl-C now must not cut the stop short: CtrlC only notes it
+            with CtrlC(), Watchdog(wd.timeout) as guard:  # nor a hung backend hang it
                 guard.beat = time.perf_counter()
                 self.backend.command(_ZERO)
                 guard.beat = 0.0
@@ -255,7 +256,7 @@ class _Runner:
     def _run_move(self, index: int, move) -> MoveResult:
         backend, S, T, carry = self.backend, self.S, self.period, self.carry
         read, command, step = backend.read, backend.command, backend.step
-        wd, lim, trace = self.watchdog, self.limits, self.trace
+        wd, lim, trace, ctrl_c = self.watchdog, self.limits, self.trace, self.ctrl_c
         perf = time.perf_counter
         cos, sin, hypot = math.cos, math.sin, math.hypot
         dirs = move.directions
@@ -408,6 +409,8 @@ class _Runner:
                 raise Fault("backend error", f"the backend failed in step(): {_describe(exc)}") from None
             if wd.fired:  # the non-preemptive watchdog (no signal possible here)
                 raise BackendHang(f"the backend did not answer within {wd.timeout:g} s")
+            if ctrl_c.requested:  # Ctrl-C, raised here: between backend calls (supervise.CtrlC)
+                raise KeyboardInterrupt
             ticks += 1
             if not ticks & 63:
                 if len(rows) >= BLOCK:

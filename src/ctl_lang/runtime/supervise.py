@@ -15,6 +15,15 @@ is kept and flushed, and the result says why (outcome ``stopped``, exit code 3):
   faster than real time, so only a hung backend gets near it);
 * Ctrl-C (``KeyboardInterrupt`` inside the tick loop).
 
+Ctrl-C is a flag, not an exception, while a run holds :class:`CtrlC` (main thread only): the
+SIGINT handler sets ``CtrlC.requested`` and the tick loop raises ``KeyboardInterrupt`` itself,
+once per tick, at a point where the backend is between calls. Python runs a signal handler in
+whatever Python code the main thread is executing, and that may be a callback from C inside the
+backend — pymunk's contact iteration (``Body.each_arbiter``) calls back into Python from
+``cpBodyEachArbiter`` — where cffi prints an exception and drops it: a ``KeyboardInterrupt``
+raised there was lost and the move went on. A second Ctrl-C before the loop took the first
+raises at once (a backend stuck in Python code or in a system call is interrupted).
+
 The watchdog is a daemon thread that looks at the time the current tick began (one float the
 tick loop writes). When a tick overruns and the executor runs in the main thread, the thread
 sends ``SIGUSR1`` to the main thread; the handler installed for the run raises :class:`BackendHang`
@@ -31,7 +40,8 @@ import threading
 import time
 from typing import Optional
 
-__all__ = ["Fault", "BackendHang", "Limits", "Watchdog", "nonfinite_fields", "default_watchdog"]
+__all__ = ["Fault", "BackendHang", "Limits", "Watchdog", "CtrlC", "nonfinite_fields",
+           "default_watchdog"]
 
 
 class Fault(Exception):
@@ -153,3 +163,38 @@ class Watchdog:
                 if self._can_signal:
                     # to the main thread itself, so that a blocking system call there gets EINTR
                     signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)
+
+
+class CtrlC:
+    """Ctrl-C during a run as a flag the tick loop polls (see the module docstring): it cannot
+    be lost in a C callback of the backend. Use as a context manager around the run.
+
+    Installed only in the main thread, and only over Python's own handler (or another Python
+    callable): a SIGINT that is ignored, or handled outside Python, is left as it is.
+    """
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous = None
+        self._installed = False
+
+    def __enter__(self) -> "CtrlC":
+        if threading.current_thread() is threading.main_thread():
+            try:
+                previous = signal.getsignal(signal.SIGINT)
+                if callable(previous):
+                    signal.signal(signal.SIGINT, self._on_sigint)
+                    self._previous, self._installed = previous, True
+            except (ValueError, OSError):
+                self._installed = False
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._installed:
+            signal.signal(signal.SIGINT, self._previous)
+            self._installed = False
+
+    def _on_sigint(self, signum, frame) -> None:
+        if self.requested:
+            raise KeyboardInterrupt  # the second Ctrl-C: the loop did not get to the first
+        self.requested = True
