@@ -32,22 +32,30 @@ below :data:`NEARLY_UNSTABLE_MARGIN` the design is called nearly unstable. The s
 is reported but not used for that verdict: at 50 Hz any slow integrating loop has ``|z|`` close
 to 1 (the paper's own designs give 0.95–0.98) because it is slow, not because it is fragile.
 
-Only numpy is used (``ctl check`` must not import scipy); the matrix exponential is computed by
-scaling and squaring.
+Plain Python only: ``ctl check`` runs this for every force and tracking direction and must start
+fast, so no numpy (nor scipy) is imported here. The matrices are at most 6×6: the matrix
+exponential is a scaled and squared Taylor series, the poles are the roots of the characteristic
+polynomial (Faddeev–LeVerrier, then Aberth's iteration polished by Newton), and the gain margin's
+bisection asks only the Schur–Cohn test of that polynomial. The public functions
+that hand out matrices or series (:func:`zoh_plant`, :func:`closed_loop_matrix`,
+:func:`step_response`) return numpy arrays, importing numpy only when called.
 """
 
 from __future__ import annotations
 
+import cmath
+import functools
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
-
 __all__ = ["LoopModel", "StabilityResult", "analyse", "closed_loop_matrix", "spectral_radius",
-           "gain_margin", "step_response", "rise_time", "NEARLY_UNSTABLE_MARGIN", "zoh_plant"]
+           "gain_margin", "step_response", "rise_time", "NEARLY_UNSTABLE_MARGIN", "zoh_plant",
+           "closed_loop_poles"]
 
 NEARLY_UNSTABLE_MARGIN = 1.5  # gains within 2/3 of the stability limit (≈ 3.5 dB) → warning
 _MAX_MARGIN = 1000.0  # margins above this are reported as this value (practically unbounded)
+
+Matrix = list[list[float]]
 
 
 @dataclass(frozen=True)
@@ -78,59 +86,136 @@ class StabilityResult:
                 "gain_margin": round(self.gain_margin, 4)}
 
 
-def _expm(M: np.ndarray) -> np.ndarray:
+# ---- small dense matrices as lists of rows --------------------------------------------------
+
+def _zeros(rows: int, cols: int) -> Matrix:
+    return [[0.0] * cols for _ in range(rows)]
+
+
+def _eye(n: int) -> Matrix:
+    return [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]
+
+
+def _matmul(A: Matrix, B: Matrix) -> Matrix:
+    cols = list(zip(*B))
+    return [[sum(a * b for a, b in zip(row, col)) for col in cols] for row in A]
+
+
+def _expm(M: Matrix) -> Matrix:
     """Matrix exponential by scaling and squaring a Taylor series (small matrices only)."""
-    norm = np.linalg.norm(M, 1)
+    n = len(M)
+    norm = max(sum(abs(M[i][j]) for i in range(n)) for j in range(n))
     squarings = max(0, int(math.ceil(math.log2(norm))) + 1) if norm > 0.5 else 0
-    A = M / (2 ** squarings)
-    result, term = np.eye(len(M)), np.eye(len(M))
-    for n in range(1, 20):
-        term = term @ A / n
-        result = result + term
+    A = [[x / (2 ** squarings) for x in row] for row in M]
+    result, term = _eye(n), _eye(n)
+    for k in range(1, 20):
+        term = [[x / k for x in row] for row in _matmul(term, A)]
+        result = [[r + t for r, t in zip(rr, tr)] for rr, tr in zip(result, term)]
     for _ in range(squarings):
-        result = result @ result
+        result = _matmul(result, result)
     return result
+
+
+def _charpoly(A: Matrix) -> list[float]:
+    """Coefficients of det(zI − A), highest power first (Faddeev–LeVerrier)."""
+    n = len(A)
+    coeffs = [1.0]
+    Mk = _zeros(n, n)
+    for k in range(1, n + 1):
+        Mk = _matmul(A, Mk)
+        for i in range(n):
+            Mk[i][i] += coeffs[-1]
+        AM = _matmul(A, Mk)
+        coeffs.append(-sum(AM[i][i] for i in range(n)) / k)
+    return coeffs
+
+
+def _polyval(coeffs, z):
+    value = 0j
+    for c in coeffs:
+        value = value * z + c
+    return value
+
+
+def _roots(coeffs: list[float]) -> list[complex]:
+    """Roots of a monic polynomial (highest power first): Aberth's iteration, Newton polish."""
+    n = len(coeffs) - 1
+    if n <= 0:
+        return []
+    deriv = [c * (n - i) for i, c in enumerate(coeffs[:-1])]
+    radius = 1.0 + max(abs(c) for c in coeffs[1:])
+    roots = [0.5 * radius * cmath.exp(1j * (2 * math.pi * k / n + 0.4)) for k in range(n)]
+    for _ in range(500):
+        moved = 0.0
+        for i in range(n):
+            z = roots[i]
+            p, dp = _polyval(coeffs, z), _polyval(deriv, z)
+            if p == 0:
+                continue
+            ratio = p / dp if dp != 0 else p
+            repulsion = sum(1.0 / (z - roots[j]) for j in range(n) if j != i and z != roots[j])
+            step = ratio / (1.0 - ratio * repulsion)
+            roots[i] = z - step
+            moved = max(moved, abs(step))
+        if moved < 1e-15:
+            break
+    for i in range(n):  # a few Newton steps on the polynomial itself
+        for _ in range(3):
+            dp = _polyval(deriv, roots[i])
+            if dp == 0:
+                break
+            roots[i] -= _polyval(coeffs, roots[i]) / dp
+    return roots
+
+
+# ---- the loop ----------------------------------------------------------------------------------
+
+@functools.lru_cache(maxsize=64)
+def _plant(model: LoopModel) -> tuple[Matrix, Matrix]:
+    """(Phi, Gamma) of the plant from the commanded velocity to the normalised force.
+
+    Cached: the gain margin's bisection asks for the same plant many times. Callers copy it.
+    """
+    w, z, T = model.omega, model.zeta, model.period
+    M = [[0.0, 1.0, 0.0], [-w * w, -2.0 * z * w, w * w], [0.0, 0.0, 0.0]]
+    E = _expm([[x * T for x in row] for row in M])
+    Phi = [[1.0, 0.0, 0.0],
+           [E[0][2], E[0][0], E[0][1]],
+           [E[1][2], E[1][0], E[1][1]]]
+    Gamma = [[T], [E[0][2] * T], [E[1][2] * T]]  # this tick's command is in the held setpoint
+    return Phi, Gamma
+
+
+_C = [0.0, 1.0, 0.0]  # the force is the position state p (normalised: k0·c = 1)
 
 
 def zoh_plant(model: LoopModel):
     """The plant from the commanded velocity to the (normalised) force, states (x_d, p, ṗ).
 
     Per tick: ``x_d ← x_d + T·u_k`` (a step at ``t_k``), then ``(p, ṗ)`` follow the held ``x_d``
-    through ``h(s)`` for one period (exact: ``Ad, Bd`` are the ZOH discretisation of ``h(s)``).
-    Returns (Phi, Gamma, C): ``s_{k+1} = Phi s_k + Gamma u_k``, ``F_k = C s_k``.
+    through ``h(s)`` for one period (exact: the ZOH discretisation of ``h(s)``).
+    Returns numpy arrays (Phi, Gamma, C): ``s_{k+1} = Phi s_k + Gamma u_k``, ``F_k = C s_k``.
     """
-    w, z, T = model.omega, model.zeta, model.period
-    M = np.zeros((3, 3))
-    M[:2, :2] = [[0.0, 1.0], [-w * w, -2.0 * z * w]]
-    M[1, 2] = w * w
-    E = _expm(M * T)
-    Ad, Bd = E[:2, :2], E[:2, 2:]
-    Phi = np.zeros((3, 3))
-    Phi[0, 0] = 1.0
-    Phi[1:, :1] = Bd
-    Phi[1:, 1:] = Ad
-    Gamma = np.vstack([[[T]], Bd * T])  # this tick's command is in the setpoint held over the period
-    return Phi, Gamma, np.array([[0.0, 1.0, 0.0]])
+    import numpy as np
+
+    Phi, Gamma = _plant(model)
+    return np.array(Phi), np.array(Gamma), np.array([_C])
 
 
 def _controller(law_type: str, gains: tuple[float, ...], T: float):
     """Discrete controller (Ac, Bc, Cc, Dc) from the measured force F to u (with F_d = 0)."""
     if law_type == "I":
         (ki,) = gains
-        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[-ki]])
+        return [], [], [], -ki
     if law_type == "PI":
         kp, ki = gains
         # state m_k = F_{k-1};  u = -kp (F_k - m_k)/T + ki e_k  (e_k = -F_k)
-        return (np.array([[0.0]]), np.array([[1.0]]), np.array([[kp / T]]),
-                np.array([[-(kp / T + ki)]]))
+        return [[0.0]], [1.0], [kp / T], -(kp / T + ki)
     if law_type == "state_feedback":
         g1, g2, g3 = gains
         # states (F_{k-1}, F_{k-2})
-        Ac = np.array([[0.0, 0.0], [1.0, 0.0]])
-        Bc = np.array([[1.0], [0.0]])
-        Cc = np.array([[g2 / T + 2.0 * g3 / T ** 2, -g3 / T ** 2]])
-        Dc = np.array([[-g1 - g2 / T - g3 / T ** 2]])
-        return Ac, Bc, Cc, Dc
+        return ([[0.0, 0.0], [1.0, 0.0]], [1.0, 0.0], [g2 / T + 2.0 * g3 / T ** 2, -g3 / T ** 2],
+                -g1 - g2 / T - g3 / T ** 2)
     raise ValueError(f"unknown law {law_type!r}")
 
 
@@ -143,37 +228,73 @@ def law_gains(law) -> tuple[str, tuple[float, ...]]:
     return "state_feedback", tuple(law.gains)
 
 
-def closed_loop_matrix(law_type: str, gains, model: LoopModel) -> np.ndarray:
-    """The closed-loop state matrix of plant, delay line and controller."""
-    Phi, Gam, C = zoh_plant(model)
+def _closed_loop(law_type: str, gains, model: LoopModel) -> Matrix:
+    """The closed-loop state matrix of plant, delay line and controller (lists of rows)."""
+    Phi, Gam = _plant(model)
     Ac, Bc, Cc, Dc = _controller(law_type, tuple(gains), model.period)
-    n_p, n_c, d = 3, Ac.shape[0], model.delay
+    n_p, n_c, d = 3, len(Ac), model.delay
     n = n_p + d + n_c
-    M = np.zeros((n, n))
-    M[:n_p, :n_p] = Phi
-    ctrl_row = np.zeros((1, n))  # u_k as a function of the state
-    ctrl_row[:, :n_p] = Dc @ C
-    ctrl_row[:, n_p + d:] = Cc
+    M = _zeros(n, n)
+    for i in range(n_p):
+        M[i][:n_p] = list(Phi[i])
+    ctrl_row = [0.0] * n  # u_k as a function of the state
+    for j in range(n_p):
+        ctrl_row[j] = Dc * _C[j]
+    for j in range(n_c):
+        ctrl_row[n_p + d + j] = Cc[j]
     if d == 0:
-        M[:n_p, :] += Gam @ ctrl_row
+        for i in range(n_p):
+            for j in range(n):
+                M[i][j] += Gam[i][0] * ctrl_row[j]
     else:
-        M[:n_p, n_p + d - 1:n_p + d] += Gam  # the oldest command in the delay line acts
-        M[n_p, :] = ctrl_row  # newest command enters the line
+        for i in range(n_p):
+            M[i][n_p + d - 1] += Gam[i][0]  # the oldest command in the delay line acts
+        M[n_p] = ctrl_row  # newest command enters the line
         for i in range(1, d):
-            M[n_p + i, n_p + i - 1] = 1.0
-    if n_c:
-        M[n_p + d:, :n_p] = Bc @ C
-        M[n_p + d:, n_p + d:] = Ac
+            M[n_p + i][n_p + i - 1] = 1.0
+    for i in range(n_c):
+        for j in range(n_p):
+            M[n_p + d + i][j] = Bc[i] * _C[j]
+        for j in range(n_c):
+            M[n_p + d + i][n_p + d + j] = Ac[i][j]
     return M
+
+
+def closed_loop_matrix(law_type: str, gains, model: LoopModel):
+    """The closed-loop state matrix of plant, delay line and controller (a numpy array)."""
+    import numpy as np
+
+    return np.array(_closed_loop(law_type, gains, model))
+
+
+def closed_loop_poles(law_type: str, gains, model: LoopModel) -> list[complex]:
+    """The closed-loop poles in the z-plane."""
+    return _roots(_charpoly(_closed_loop(law_type, gains, model)))
 
 
 def spectral_radius(law_type: str, gains, model: LoopModel) -> float:
     """Largest modulus of the closed-loop poles."""
-    return float(max(abs(np.linalg.eigvals(closed_loop_matrix(law_type, gains, model)))))
+    return max(abs(p) for p in closed_loop_poles(law_type, gains, model))
+
+
+def _schur_stable(coeffs: list[float]) -> bool:
+    """All roots strictly inside the unit circle (Schur–Cohn recursion on real coefficients).
+
+    Each step divides out the reflection coefficient ``k = a_n/a_0`` (constant term over
+    leading one); the polynomial is stable exactly when every ``|k| < 1``.
+    """
+    a = list(coeffs)
+    while len(a) > 1:
+        k = a[-1] / a[0]
+        if not abs(k) < 1.0 - 1e-12:
+            return False
+        a = [x - k * y for x, y in zip(a[:-1], a[:0:-1])]
+    return True
 
 
 def _stable(law_type, gains, model) -> bool:
-    return spectral_radius(law_type, gains, model) < 1.0 - 1e-12
+    # a yes/no is all the bisection needs: the Schur–Cohn test, no roots
+    return _schur_stable(_charpoly(_closed_loop(law_type, gains, model)))
 
 
 def gain_margin(law_type: str, gains, model: LoopModel, iterations: int = 50) -> float:
@@ -209,24 +330,22 @@ def gain_margin(law_type: str, gains, model: LoopModel, iterations: int = 50) ->
 
 def analyse(law_type: str, gains, model: LoopModel) -> StabilityResult:
     """Poles, spectral radius and gain margin of one loop."""
-    M = closed_loop_matrix(law_type, gains, model)
-    poles = np.linalg.eigvals(M)
-    radius = float(max(abs(poles)))
+    poles = closed_loop_poles(law_type, gains, model)
+    radius = max(abs(p) for p in poles)
     margin = gain_margin(law_type, gains, model)
-    ordered = tuple(sorted((complex(p) for p in poles), key=lambda p: (-abs(p), p.imag)))
+    ordered = tuple(sorted(poles, key=lambda p: (-abs(p), p.imag)))
     return StabilityResult(radius < 1.0 - 1e-12, radius, margin, ordered)
 
 
-def step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0) -> np.ndarray:
-    """Normalised force after a unit step of F_d from contact at rest, one value per tick."""
-    Phi, Gam, C = zoh_plant(model)
+def _step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0) -> list[float]:
+    Phi, Gam = _plant(model)
     T = model.period
-    p = np.zeros((3, 1))
+    p = [0.0, 0.0, 0.0]
     queue = [0.0] * model.delay
     F_hist = [0.0, 0.0]  # at rest in contact: F_{-1} = F_{-2} = F_0 = 0 (laws.md)
     out = []
     for _ in range(int(round(seconds / T)) + 1):
-        F = float((C @ p)[0, 0])
+        F = p[1]
         out.append(F)
         e = 1.0 - F
         if law_type == "I":
@@ -239,13 +358,20 @@ def step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0) 
         F_hist = [F, F_hist[0]]
         queue.append(u)
         applied = queue.pop(0)
-        p = Phi @ p + Gam * applied
-    return np.array(out)
+        p = [sum(Phi[i][j] * p[j] for j in range(3)) + Gam[i][0] * applied for i in range(3)]
+    return out
+
+
+def step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0):
+    """Normalised force after a unit step of F_d from contact at rest, one value per tick."""
+    import numpy as np
+
+    return np.array(_step_response(law_type, gains, model, seconds))
 
 
 def rise_time(law_type: str, gains, model: LoopModel, level: float = 0.9) -> float | None:
     """Time (s) for the force to first reach ``level`` of a step, linearly interpolated."""
-    y = step_response(law_type, gains, model)
+    y = _step_response(law_type, gains, model)
     T = model.period
     for k in range(1, len(y)):
         if y[k] >= level:
