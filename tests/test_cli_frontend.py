@@ -9,7 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTOUR = ROOT / "programs" / "contour.ctl"
-HEAVY = ("pymunk", "matplotlib", "scipy")
+HEAVY = ("pymunk", "matplotlib", "scipy", "numpy")  # numpy too: the stability check is plain Python
 
 
 def ctl(*args, stdin=None, cwd=ROOT):
