@@ -302,7 +302,8 @@ def _follow_contour(friction=0.0, speed=10.0, force=10.0, until=690.0):
 
 @pytest.fixture(scope="module")
 def contour_follow():
-    return _follow_contour()
+    # past the last join (convex arc into the final straight, at 954 mm) and 40 mm of the straight
+    return _follow_contour(until=1040.0)
 
 
 def _chatter(run, kind, column):
@@ -326,9 +327,34 @@ def test_the_measured_velocity_is_as_smooth_on_the_concave_arc_as_on_the_convex_
 def test_friction_acts_on_the_concave_arc_as_on_the_convex_one(contour_follow):
     rough = _follow_contour(friction=0.1)
     for kind in ("convex", "concave"):
+        smooth = contour_follow[kind] & (contour_follow["s"] < 690.0)  # the arcs the rough run saw
         # Coulomb: the tangential force grows by friction * normal force
-        extra = np.mean(rough["fx"][rough[kind]]) - np.mean(contour_follow["fx"][contour_follow[kind]])
+        extra = np.mean(rough["fx"][rough[kind]]) - np.mean(contour_follow["fx"][smooth])
         assert extra == pytest.approx(0.1 * np.mean(rough["fy"][rough[kind]]), rel=0.05), kind
+
+
+def test_the_measured_velocity_has_no_jolt_where_the_pieces_join(contour_follow):
+    run = contour_follow
+    s, step = run["s"][1:], np.abs(np.diff(run["vx"]))
+    joins = [p.s0 for p in make("contour").world.pieces[1:]]
+    worst = [float(np.max(step[np.abs(s - j) < 20.0])) for j in joins]  # within 2 s at 10 mm/s
+    # the stylus ran head on into the end cap of the final straight where it meets the last
+    # disc: 10.4 -> 2.6 -> 28 mm/s in three ticks (a step of 14 mm/s); now 0.5. The other joins
+    # keep a kink of about 1 degree: a new contact is born at zero overlap while the stylus sits
+    # at the top-up's overlap in the piece it leaves (about 1.5 mm/s, from the start)
+    assert worst[-1] < 1.0, worst
+    assert max(worst) < 2.5, worst
+
+
+def test_the_measured_velocity_is_steady_on_the_straight_parts(contour_follow):
+    run = contour_follow
+    # away from the joins and from the start of the slide (the position loop's step response:
+    # 0 -> 10 mm/s in about 0.4 s, which alone made the straights look jittery, std 0.075 mm/s)
+    for lo, hi in ((40.0, 160.0), (994.0, 1035.0)):
+        idx = np.flatnonzero((run["s"] > lo) & (run["s"] < hi))
+        assert len(idx) > 25
+        assert np.max(np.abs(np.diff(run["vx"][idx]))) < 1e-3, (lo, hi)
+        assert np.max(np.abs(np.diff(run["vy"][idx]))) < 1e-3, (lo, hi)
 
 
 def test_actuation_disturbance_shifts_the_loop_by_force_over_servo_stiffness():

@@ -44,7 +44,9 @@ What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in 
    in world axes (+y when the tool presses a workpiece lying at +y); torque about the tool tip.
    Curved workpiece edges collide exactly with a round tool: a convex arc is a static disc, a
    concave arc (a world's ``hollows``) a one-sided slide joint keeping the tool tip inside its
-   circle (see ``_hollow``); straight pieces would kink the tool's path at every joint.
+   circle (see ``_hollow``); straight pieces would kink the tool's path at every joint. A
+   straight that ends tangent to a disc has no end cap there (see ``_open_end``): the disc
+   stands for it.
 4. **Measurement.** ``read()`` reports the tool tip pose (quantised by the resolution on the
    encoder axes), the tool
    twist (not quantised: a tachometer), the wrench plus Gaussian sensor noise (``noise`` std on
@@ -356,8 +358,8 @@ class PymunkBackend:
                 a, b = pts[i], pts[(i + 1) % n]
                 seg = pymunk.Segment(body, a, b, 0.0)
                 # neighbours keep a tool from catching on the joints between pieces
-                prev = pts[(i - 1) % n] if (closed or i > 0) else a
-                nxt = pts[(i + 2) % n] if (closed or i + 2 < n) else b
+                prev = pts[(i - 1) % n] if (closed or i > 0) else _open_end(a, b, world.discs)
+                nxt = pts[(i + 2) % n] if (closed or i + 2 < n) else _open_end(b, a, world.discs)
                 seg.set_neighbors(prev, nxt)
                 seg.friction = world.friction
                 seg.elasticity = 0.0
@@ -569,6 +571,28 @@ class PymunkBackend:
             tx, ty = self._quantise(tx, ty)
         return State(self._tick * self.period, Pose(tx, ty, ta), Twist(tvx, tvy, tw), Wrench(wx, wy, mz),
                      Pose(*self._xd), Pose(fx, fy, fa))
+
+
+def _open_end(end: tuple[float, float], other: tuple[float, float], discs) -> tuple[float, float]:
+    """The neighbour to give a segment's open ``end``: ``end`` itself (a free end cap), unless a disc takes over.
+
+    Where a straight piece ends tangent to a disc (the contour's straights meeting its convex
+    arcs), the segment's end cap is a point on the disc's rim. A stylus coming round the disc
+    overlaps it by the top-up (:meth:`PymunkBackend._keep_contact`), so it met that cap a quarter
+    of a millimetre before the tangent point, head on at 10 mm/s: a dip to 2.6 mm/s, then a
+    jolt to 28 mm/s as the spring threw the light tool past it. The straight continuation as the
+    neighbour makes pymunk reject cap contacts from beyond the end (chipmunk's ``CircleToSegment``
+    end cap test), where the disc, holding the cap on its rim, gives the same contact smoothly.
+    """
+    ex, ey = end
+    dx, dy = ex - other[0], ey - other[1]
+    length = math.hypot(dx, dy)
+    for (cx, cy), radius in discs:
+        rx, ry = ex - cx, ey - cy
+        on_rim = abs(math.hypot(rx, ry) - radius) <= 1e-9 * max(1.0, radius)
+        if on_rim and length > 0 and abs(rx * dx + ry * dy) <= 1e-9 * radius * length:
+            return (ex + dx, ey + dy)
+    return end
 
 
 def _shrink(points, radius: float) -> list[tuple[float, float]]:
