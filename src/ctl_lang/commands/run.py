@@ -110,7 +110,11 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name="pymu
     except BackendError as exc:
         raise CtlRuntimeError(Diagnostic(str(exc), file=path,
                                          hint="the default backend is `pymunk`")) from None
-    bar = _Progress(plan) if progress else None
+    bar = None
+    if progress:
+        from ..runtime.progress import ProgressLine, time_horizon
+        bar = ProgressLine(delay=1.0)
+        bar.start(len(plan.sequence), time_horizon(plan))
     try:
         result = execute(plan, backend, seed=seed, base_dir=os.path.dirname(os.path.abspath(path)),
                          trace_path=trace_path, progress=bar, max_time=max_time, watchdog=watchdog)
@@ -141,55 +145,6 @@ def _backend(name: str):
     except (ImportError, AttributeError) as exc:
         raise BackendError(f"cannot load backend `{name}`: {exc}") from None
     return factory()
-
-
-class _Progress:
-    """A one-line progress display on stderr, shown once a run has taken more than a second."""
-
-    def __init__(self, plan) -> None:
-        self.n = len(plan.sequence)
-        self.start = time.perf_counter()
-        self.shown = False
-        self.horizon = _time_horizon(plan)
-
-    def __call__(self, t: float, move: int) -> None:
-        elapsed = time.perf_counter() - self.start
-        if elapsed < 1.0:
-            return
-        self.shown = True
-        width = 30
-        if self.horizon:
-            frac = min(max(t / self.horizon, 0.0), 1.0)
-            filled = int(frac * width)
-            bar = "[" + "#" * filled + "." * (width - filled) + "]"
-        else:
-            bar = ""
-        rate = t / elapsed if elapsed > 0 else 0.0
-        sys.stderr.write(f"\r  move {move + 1}/{self.n}  t = {t:7.2f} s  {bar}  {rate:5.0f}x real time ")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.shown:
-            sys.stderr.write("\r" + " " * 79 + "\r")
-            sys.stderr.flush()
-
-
-def _time_horizon(plan) -> float:
-    """The longest run the `time > …` limits allow (sum over moves), or 0 when unknown."""
-    from ..syntax import ast
-
-    total = 0.0
-    for move in plan.sequence:
-        best = None
-        for u in move.until:
-            c = u.cond
-            if isinstance(c, ast.Compare) and isinstance(c.left, ast.Measure) and \
-                    c.left.quantity == "time" and c.op in (">", ">=") and isinstance(c.right, ast.Quantity):
-                best = c.right.value if best is None else min(best, c.right.value)
-        if best is None:
-            return 0.0
-        total += best
-    return total
 
 
 # ---- the readable table -------------------------------------------------------------------

@@ -141,7 +141,8 @@ def run_terminal(session: Session) -> int:
         prompt_continuation=lambda width, line_number, is_soft_wrap: CONTINUATION,
         enable_history_search=False, include_default_pygments_style=True,
     )
-    session.progress = _Progress()
+    from ..runtime.progress import ProgressLine
+    session.progress = ProgressLine(delay=0.5, note="(Ctrl-C stops safely)")
     session.out(_banner(session))
     while not session.quit:
         try:
@@ -157,35 +158,6 @@ def run_terminal(session: Session) -> int:
         except KeyboardInterrupt:  # Ctrl-C outside the executor (checking, compiling)
             session.out("interrupted")
     return 0
-
-
-class _Progress:
-    """One status line on stderr while a move runs longer than half a second."""
-
-    def __init__(self, stream=None):
-        self.stream = stream or sys.stderr
-        self.n = 1
-        self.t0 = 0.0
-        self.shown = False
-
-    def start(self, n_moves: int) -> None:
-        import time
-        self.n, self.t0, self.shown = max(n_moves, 1), time.perf_counter(), False
-
-    def __call__(self, t: float, move: int) -> None:
-        import time
-        if time.perf_counter() - self.t0 < 0.5:
-            return
-        self.shown = True
-        where = f"move {move + 1}/{self.n}, " if self.n > 1 else ""
-        self.stream.write(f"\r  running: {where}t = {t:8.2f} s   (Ctrl-C stops safely) ")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.shown:
-            self.stream.write("\r" + " " * 60 + "\r")
-            self.stream.flush()
-            self.shown = False
 
 
 def _history():
