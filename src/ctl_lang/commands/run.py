@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-import time
 
 __all__ = ["register", "handle", "run_file", "format_result", "default_trace_path"]
 

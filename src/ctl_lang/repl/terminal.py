@@ -14,11 +14,10 @@ prompts, so sessions can be scripted (``ctl repl < session.txt``).
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 from typing import TextIO
 
-from .input import is_command, needs_more
+from .input import needs_more
 from .session import COMMANDS, Session
 
 __all__ = ["history_path", "run_scripted", "run_terminal", "PROMPT", "CONTINUATION"]
@@ -83,8 +82,6 @@ def run_terminal(session: Session) -> int:
     """The interactive prompt; returns the exit code when the person leaves."""
     from prompt_toolkit import PromptSession
     from prompt_toolkit.filters import Condition
-    from prompt_toolkit.formatted_text import ANSI
-    from prompt_toolkit.history import FileHistory, InMemoryHistory
     from prompt_toolkit.key_binding import KeyBindings
     from prompt_toolkit.lexers import PygmentsLexer
 

@@ -204,7 +204,7 @@ def _properties(runs, folder: Path):
             a.plot(data.trace["t"], data.trace["fy"], color=color, lw=1.5, label=label)
     if moving is not None:
         predicted = cl._force_direction(moving)["predictions"].get("moving_world_force_error", math.nan)
-        a.axhline(cl.F_D - predicted, color="#b22", lw=0.8, ls="--", label=f"F_d − v0/K_vx")
+        a.axhline(cl.F_D - predicted, color="#b22", lw=0.8, ls="--", label="F_d − v0/K_vx")
     a.axhline(cl.F_D, color="0.5", lw=0.6, ls=":")
     a.set_title(f"A. Wall moving away at {cl.V0:g} mm/s (§3.2, 3.5)", fontsize=9, loc="left")
     a.set_xlabel("time (s)")

@@ -8,7 +8,6 @@ with the place, what was found, what was expected, and a hint for the common mis
 
 from __future__ import annotations
 
-import difflib
 import functools
 import os
 from importlib import resources
@@ -62,18 +61,6 @@ def _cache_path():
 
 # ---- parse tree -> AST -----------------------------------------------------------------------
 
-def _span(span: ast.Span) -> ast.Span:
-    return span
-
-
-def _tok_span(tok: Token) -> ast.Span:
-    return ast.Span(tok.line, tok.column, tok.end_line, tok.end_column, tok.start_pos, tok.end_pos)
-
-
-def _kw(items, cls):
-    return tuple(i for i in items if isinstance(i, cls))
-
-
 class _ToAst:
     """Builds AST nodes bottom-up; one method per grammar rule or alias.
 
@@ -81,78 +68,78 @@ class _ToAst:
     """
 
     # statements
-    def start(self, meta, items):
-        return ast.Program(tuple(items), _span(meta))
+    def start(self, span, items):
+        return ast.Program(tuple(items), span)
 
-    def world_stmt(self, meta, items):
+    def world_stmt(self, span, items):
         target, *rest = items
         params = tuple(rest[0]) if rest and rest[0] is not None else ()
         if target.type == "STRING":
-            return ast.WorldStmt(None, target[1:-1], params, _span(meta))
-        return ast.WorldStmt(str(target), None, params, _span(meta))
+            return ast.WorldStmt(None, target[1:-1], params, span)
+        return ast.WorldStmt(str(target), None, params, span)
 
-    def world_params(self, meta, items):
-        return _Seq(items, meta)
+    def world_params(self, span, items):
+        return _Seq(items, span)
 
-    def kwarg(self, meta, items):
-        return ast.Kwarg(str(items[0]), items[1], _span(meta))
+    def kwarg(self, span, items):
+        return ast.Kwarg(str(items[0]), items[1], span)
 
-    def robot_stmt(self, meta, items):
-        return ast.RobotStmt(tuple(items), _span(meta))
+    def robot_stmt(self, span, items):
+        return ast.RobotStmt(tuple(items), span)
 
-    def position_loop(self, meta, items):
-        return ast.PositionLoop(tuple(items), _span(meta))
+    def position_loop(self, span, items):
+        return ast.PositionLoop(tuple(items), span)
 
-    def compliance(self, meta, items):
+    def compliance(self, span, items):
         if len(items) == 1 and not isinstance(items[0], ast.DirValue):
-            return ast.Compliance(items[0], (), _span(meta))
-        return ast.Compliance(None, tuple(items), _span(meta))
+            return ast.Compliance(items[0], (), span)
+        return ast.Compliance(None, tuple(items), span)
 
-    def dir_value(self, meta, items):
-        return ast.DirValue(str(items[0]), items[1], _span(meta))
+    def dir_value(self, span, items):
+        return ast.DirValue(str(items[0]), items[1], span)
 
-    def setting(self, meta, items):
-        return ast.Setting(str(items[0]), items[1], _span(meta))
+    def setting(self, span, items):
+        return ast.Setting(str(items[0]), items[1], span)
 
-    def limit(self, meta, items):
-        return ast.Limit(str(items[0]), items[1], _span(meta))
+    def limit(self, span, items):
+        return ast.Limit(str(items[0]), items[1], span)
 
-    def _keyword(self, meta, items):
-        return _Word(items[0], meta)
+    def _keyword(self, span, items):
+        return _Word(items[0], span)
 
     setting_key = limit_kind = subject = track_source = compare_op = measure_kind = _keyword
 
-    def param_stmt(self, meta, items):
-        return ast.ParamStmt(str(items[0]), items[1], _span(meta))
+    def param_stmt(self, span, items):
+        return ast.ParamStmt(str(items[0]), items[1], span)
 
-    def frame_stmt(self, meta, items):
-        return ast.FrameStmt(str(items[0]), tuple(items[1:]), _span(meta))
+    def frame_stmt(self, span, items):
+        return ast.FrameStmt(str(items[0]), tuple(items[1:]), span)
 
-    def origin_tool(self, meta, items):
-        return ast.OriginTool(_span(meta))
+    def origin_tool(self, span, items):
+        return ast.OriginTool(span)
 
-    def origin_world(self, meta, items):
-        return ast.OriginWorld(items[0], items[1], _span(meta))
+    def origin_world(self, span, items):
+        return ast.OriginWorld(items[0], items[1], span)
 
-    def orientation_tracked(self, meta, items):
-        return ast.Orientation("tracked", None, _span(meta))
+    def orientation_tracked(self, span, items):
+        return ast.Orientation("tracked", None, span)
 
-    def orientation_tool(self, meta, items):
-        return ast.Orientation("tool", None, _span(meta))
+    def orientation_tool(self, span, items):
+        return ast.Orientation("tool", None, span)
 
-    def orientation_world(self, meta, items):
-        return ast.Orientation("world", items[0] if items else None, _span(meta))
+    def orientation_world(self, span, items):
+        return ast.Orientation("world", items[0] if items else None, span)
 
-    def constraint(self, meta, items):
-        return ast.Constraint(str(items[0]), _span(meta))
+    def constraint(self, span, items):
+        return ast.Constraint(str(items[0]), span)
 
-    def feedforward(self, meta, items):
-        return ast.Feedforward(str(items[0]), items[1], len(items) > 2, _span(meta))
+    def feedforward(self, span, items):
+        return ast.Feedforward(str(items[0]), items[1], len(items) > 2, span)
 
-    def in_world(self, meta, items):
+    def in_world(self, span, items):
         return True
 
-    def task_stmt(self, meta, items):
+    def task_stmt(self, span, items):
         name = str(items[0])
         params = ()
         body = items[1:]
@@ -160,121 +147,121 @@ class _ToAst:
             params, body = tuple(body[0]), body[1:]
         elif body and body[0] is None:
             body = body[1:]
-        return ast.TaskStmt(name, params, tuple(body), _span(meta))
+        return ast.TaskStmt(name, params, tuple(body), span)
 
-    def task_params(self, meta, items):
-        return _Seq((i for i in items if i is not None), meta)
+    def task_params(self, span, items):
+        return _Seq((i for i in items if i is not None), span)
 
-    def task_param(self, meta, items):
-        return ast.TaskParam(str(items[0]), items[1] if len(items) > 1 else None, _span(meta))
+    def task_param(self, span, items):
+        return ast.TaskParam(str(items[0]), items[1] if len(items) > 1 else None, span)
 
-    def run_stmt(self, meta, items):
+    def run_stmt(self, span, items):
         args = tuple(items[1]) if len(items) > 1 and items[1] is not None else ()
-        return ast.RunStmt(str(items[0]), args, _span(meta))
+        return ast.RunStmt(str(items[0]), args, span)
 
-    def call_args(self, meta, items):
-        return _Seq((i for i in items if i is not None), meta)
+    def call_args(self, span, items):
+        return _Seq((i for i in items if i is not None), span)
 
-    def call_arg(self, meta, items):
+    def call_arg(self, span, items):
         if len(items) == 2:
-            return ast.CallArg(str(items[0]), items[1], _span(meta))
-        return ast.CallArg(None, items[0], _span(meta))
+            return ast.CallArg(str(items[0]), items[1], span)
+        return ast.CallArg(None, items[0], span)
 
     # moves
-    def move_stmt(self, meta, items):
+    def move_stmt(self, span, items):
         frame = str(items[0])
         until = items[-1] if items[1:] and isinstance(items[-1], ast.Until) else None
         body = tuple(i for i in items[1:] if not isinstance(i, ast.Until))
-        return ast.MoveStmt(frame, body, until, _span(meta))
+        return ast.MoveStmt(frame, body, until, span)
 
-    def velocity_dir(self, meta, items):
-        return ast.VelocityDir(str(items[0]), items[1], _span(meta))
+    def velocity_dir(self, span, items):
+        return ast.VelocityDir(str(items[0]), items[1], span)
 
-    def force_dir(self, meta, items):
+    def force_dir(self, span, items):
         law = items[2] if len(items) > 2 else None
-        return ast.ForceDir(str(items[0]), items[1], law, _span(meta))
+        return ast.ForceDir(str(items[0]), items[1], law, span)
 
-    def track_dir(self, meta, items):
+    def track_dir(self, span, items):
         law = items[2] if len(items) > 2 else None
-        return ast.TrackDir(str(items[0]), str(items[1]), law, _span(meta))
+        return ast.TrackDir(str(items[0]), str(items[1]), law, span)
 
-    def law(self, meta, items):
+    def law(self, span, items):
         args = tuple(items[1]) if len(items) > 1 and items[1] is not None else ()
-        return ast.Law(str(items[0]), args, _span(meta))
+        return ast.Law(str(items[0]), args, span)
 
-    def law_args(self, meta, items):
-        return _Seq((i for i in items if i is not None), meta)
+    def law_args(self, span, items):
+        return _Seq((i for i in items if i is not None), span)
 
-    def until_single(self, meta, items):
+    def until_single(self, span, items):
         cond, rest = items[0], items[1:]
         duration = next((r for r in rest if isinstance(r, _Duration)), None)
         outcome = next((r for r in rest if isinstance(r, ast.Outcome)), None)
         line = ast.UntilLine(cond, duration.value if duration else None,
-                             outcome or ast.Outcome("next", None, cond.span), _span(meta))
-        return ast.Until((line,), False, _span(meta))
+                             outcome or ast.Outcome("next", None, cond.span), span)
+        return ast.Until((line,), False, span)
 
-    def until_block(self, meta, items):
-        return ast.Until(tuple(items), True, _span(meta))
+    def until_block(self, span, items):
+        return ast.Until(tuple(items), True, span)
 
-    def until_line(self, meta, items):
+    def until_line(self, span, items):
         cond, rest = items[0], items[1:]
         duration = next((r.value for r in rest if isinstance(r, _Duration)), None)
-        return ast.UntilLine(cond, duration, rest[-1], _span(meta))
+        return ast.UntilLine(cond, duration, rest[-1], span)
 
-    def duration(self, meta, items):
-        return _Duration(items[0], meta)
+    def duration(self, span, items):
+        return _Duration(items[0], span)
 
-    def outcome_next(self, meta, items):
-        return ast.Outcome("next", None, _span(meta))
+    def outcome_next(self, span, items):
+        return ast.Outcome("next", None, span)
 
-    def outcome_done(self, meta, items):
-        return ast.Outcome("done", None, _span(meta))
+    def outcome_done(self, span, items):
+        return ast.Outcome("done", None, span)
 
-    def outcome_fail(self, meta, items):
+    def outcome_fail(self, span, items):
         message = items[0][1:-1] if items and items[0] is not None else None
-        return ast.Outcome("fail", message, _span(meta))
+        return ast.Outcome("fail", message, span)
 
     # conditions
-    def or_(self, meta, items):
-        return ast.BoolOp("or", items[0], items[1], _span(meta))
+    def or_(self, span, items):
+        return ast.BoolOp("or", items[0], items[1], span)
 
-    def and_(self, meta, items):
-        return ast.BoolOp("and", items[0], items[1], _span(meta))
+    def and_(self, span, items):
+        return ast.BoolOp("and", items[0], items[1], span)
 
-    def not_(self, meta, items):
-        return ast.Not(items[0], _span(meta))
+    def not_(self, span, items):
+        return ast.Not(items[0], span)
 
-    def comparison(self, meta, items):
-        return ast.Compare(str(items[1]), items[0], items[2], _span(meta))
+    def comparison(self, span, items):
+        return ast.Compare(str(items[1]), items[0], items[2], span)
 
     # expressions
     def _binop(op):
-        def method(self, meta, items):
-            return ast.BinOp(op, items[0], items[1], _span(meta))
+        def method(self, span, items):
+            return ast.BinOp(op, items[0], items[1], span)
         return method
 
     add, sub, mul, div = _binop("+"), _binop("-"), _binop("*"), _binop("/")
     del _binop
 
-    def neg(self, meta, items):
-        return ast.Neg(items[0], _span(meta))
+    def neg(self, span, items):
+        return ast.Neg(items[0], span)
 
-    def quantity(self, meta, items):
+    def quantity(self, span, items):
         number, unit = items[0], items[1] if len(items) > 1 else None
         return ast.Quantity(float(number), str(unit) if unit is not None else None,
-                            str(number), _span(meta))
+                            str(number), span)
 
-    def name(self, meta, items):
-        return ast.Name(str(items[0]), _span(meta))
+    def name(self, span, items):
+        return ast.Name(str(items[0]), span)
 
-    def call(self, meta, items):
-        return ast.Call(str(items[0]), tuple(i for i in items[1:] if i is not None), _span(meta))
+    def call(self, span, items):
+        return ast.Call(str(items[0]), tuple(i for i in items[1:] if i is not None), span)
 
-    def measure(self, meta, items):
-        return ast.Measure(str(items[0]), str(items[1]), _span(meta))
+    def measure(self, span, items):
+        return ast.Measure(str(items[0]), str(items[1]), span)
 
-    def global_measure(self, meta, items):
-        return ast.Measure(None, str(items[0]), _span(meta))
+    def global_measure(self, span, items):
+        return ast.Measure(None, str(items[0]), span)
 
 
 class _Duration:
@@ -377,7 +364,7 @@ class _Inline:
                                               if type(c) is not Token or c.type in _NAMED])
         return callback
 
-    def __default__(self, data, children, meta):
+    def __default__(self, data, children, span):
         if data.startswith("_"):  # Lark's own helper rules (repetitions) are spliced by Lark
             return Tree(data, children)
         # an inlined rule (`?factor`, `?cond_atom`) written with brackets or a sign:
