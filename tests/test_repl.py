@@ -1,10 +1,8 @@
 # test_repl.py - scripted `ctl repl` sessions: definitions, moves, errors, :save replayed by `ctl run`
 import io
 import json
-import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

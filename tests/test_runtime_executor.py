@@ -190,7 +190,7 @@ def test_same_plan_and_seed_give_an_identical_trace(tmp_path):
     a = execute(p, SpringWall(wall=20.0), trace_path=str(tmp_path / "a.csv"))
     b = execute(p, SpringWall(wall=20.0), trace_path=str(tmp_path / "b.csv"))
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
-    assert a.trace.path == str(tmp_path / "a.csv")
+    assert a.trace.path == str(tmp_path / "a.csv") and b.trace.path == str(tmp_path / "b.csv")
 
 
 def test_execute_without_reset_continues_like_one_run():
