@@ -118,3 +118,15 @@ def test_formatter_handles_every_statement_and_item_class():
     seen = {type(n) for n in ast.walk(program)}
     assert seen == set(ast.node_classes()) - {ast.Program} | {ast.Program}
     assert parse(format_program(program)) == program
+
+
+def test_trailing_comments_of_consecutive_lines_line_up():
+    text = ("robot {\n    rate 50 Hz # a\n    compliance 0.32 mm/N   # b\n    noise 0.1 N\n"
+            "    resolution 0.01 mm # c\n}\n")
+    assert format_source(text) == (
+        "robot {\n"
+        "    rate 50 Hz            # a\n"
+        "    compliance 0.32 mm/N  # b\n"
+        "    noise 0.1 N\n"  # a line without a comment ends the run
+        "    resolution 0.01 mm  # c\n"
+        "}\n")

@@ -17,7 +17,8 @@ The style:
   expressions keep the numbers as written and the fewest parentheses (see ``printer.py``).
 * Comments are kept when the source text is given: a comment on a line of its own stays on a
   line of its own before the code that followed it, indented like that code; a comment after
-  code stays at the end of the line that its code is printed on (two spaces before ``#``).
+  code stays at the end of the line that its code is printed on; the trailing comments of
+  consecutive lines start in one column, two spaces after the longest code of the run.
 
 ``parse(format_program(p)) == p`` (positions aside) and formatting is idempotent; both are
 property-tested.
@@ -37,11 +38,12 @@ INDENT = "    "
 
 
 class _Line(NamedTuple):
-    """One output line: indentation level, text, and the source line it came from."""
+    """One output line: indentation level, text, the source line it came from, its comment."""
 
     level: int
     text: str
     anchor: Optional[int]  # None for a blank separator line
+    comment: str = ""  # a trailing comment (aligned with its neighbours' when printed)
 
 
 class Comment(NamedTuple):
@@ -248,8 +250,31 @@ def format_program(program: ast.Program, source: str | None = None) -> str:
     comments = comments_of(source) if source else []
     if comments:
         lines = _with_comments(lines, comments, source.splitlines())
-    out = [(INDENT * l.level + l.text).rstrip() if l.text else "" for l in lines]
-    return "\n".join(out) + "\n" if out else ""
+    return "".join(line + "\n" for line in _print_lines(lines))
+
+
+def _print_lines(lines: list[_Line]) -> list[str]:
+    """Indent the lines; trailing comments of consecutive lines start in one column, two spaces
+    after the longest code of the run (as gofmt does); a line without one ends the run."""
+    out: list[str] = []
+    run: list[tuple[str, str]] = []
+
+    def flush():
+        width = max(len(code) for code, _ in run)
+        out.extend((code.ljust(width) + "  " + comment).rstrip() for code, comment in run)
+        run.clear()
+
+    for line in lines:
+        code = (INDENT * line.level + line.text).rstrip() if line.text else ""
+        if line.comment:
+            run.append((code, line.comment))
+            continue
+        if run:
+            flush()
+        out.append(code)
+    if run:
+        flush()
+    return out
 
 
 def format_source(text: str, path: str = "<input>") -> str:
@@ -286,7 +311,7 @@ def _with_comments(lines: list[_Line], comments: list[Comment], source_lines: li
                     out.append(_Line(0, "", None))
                 k += 1
         if i in trailing:
-            line = line._replace(text=line.text + "  " + "  ".join(trailing[i]))
+            line = line._replace(comment="  ".join(trailing[i]))
         out.append(line)
     while k < len(own):
         if out and out[-1].text:
