@@ -57,6 +57,7 @@ def test_contour_arcs_collide_exactly_and_the_concave_one_also_has_pieces():
     convex = [pc for pc in world.pieces if pc.kind == "arc" and pc.sweep > 0]
     (concave,) = [pc for pc in world.pieces if pc.kind == "arc" and pc.sweep < 0]
     assert world.discs == tuple((pc.centre, 80.0) for pc in convex)
+    assert world.disc_sweeps == tuple((pc.angle0, math.pi) for pc in convex)  # the rim on the edge
     assert world.hollows == ((concave.centre, 80.0, concave.angle0, concave.sweep),)
     # the straight pieces of the hollow (for a tool that is not round) follow its circle
     (chain,) = world.hollow_chains()

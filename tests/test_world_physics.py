@@ -262,13 +262,14 @@ def test_moving_contour_comes_at_the_tool():
     assert st.pose.y == pytest.approx(-2.0, abs=0.02)  # pushed back with the plate
 
 
-def _follow_contour(friction=0.0, speed=10.0, force=10.0, until=690.0):
+def _follow_contour(friction=0.0, speed=10.0, force=10.0, until=690.0, fast=True):
     """A hand-written PI force law with velocity tracking along the contour (paper §4, Fig. 12).
 
     Returns per tick while following: arc length, the measured twist and the wrench in the task
     frame, and the tracking estimate theta = atan2(v_ty, v_tx).
     """
-    backend = make("contour", {"gap": 0.0, "friction": friction})
+    backend = PymunkBackend(fast=fast)
+    backend.reset(BackendOptions(RobotPlan(), WorldPlan(name="contour", params={"gap": 0.0, "friction": friction})))
     world, T, c = backend.world, backend.period, 1.0 / backend.stiffness[1]
     phi, e_prev, since, rows = 0.0, 0.0, None, []
     while True:
@@ -335,15 +336,45 @@ def test_friction_acts_on_the_concave_arc_as_on_the_convex_one(contour_follow):
 
 def test_the_measured_velocity_has_no_jolt_where_the_pieces_join(contour_follow):
     run = contour_follow
-    s, step = run["s"][1:], np.abs(np.diff(run["vx"]))
-    joins = [p.s0 for p in make("contour").world.pieces[1:]]
-    worst = [float(np.max(step[np.abs(s - j) < 20.0])) for j in joins]  # within 2 s at 10 mm/s
+    s, v = run["s"], run["vx"]
+    step = np.abs(np.diff(v))
+    worst = []
+    for j in [p.s0 for p in make("contour").world.pieces[1:]]:
+        near = np.abs(s - j) < 20.0  # within 2 s at 10 mm/s
+        before, after = v[(s > j - 20.0) & (s < j - 5.0)], v[(s > j + 5.0) & (s < j + 20.0)]
+        # The tip speed itself steps at a join, by about 0.4 mm/s per piece: the flange lies
+        # F/k = 3 mm deeper than the tip, so round an arc the tip (at R ± r from the centre)
+        # runs (R + r)/(R + r - F/k) = 1.04 times as fast on a convex arc, 0.96 on a concave one.
+        change = abs(np.mean(after) - np.mean(before))
+        assert 0.3 < change < 0.9
+        # That step is all: taken within a tick, with no dip or spike beyond the speeds on the two
+        # pieces. A disc reached the stylus riding its neighbour 1.4 mm before the join, at a
+        # kink of 1 degree (dips of 1.4 and 1.7 mm/s into the convex arcs), and past a join the
+        # old and new contacts shared the load and held the tool back (0.2 and 0.5 mm/s).
+        lo, hi = min(before.min(), after.min()), max(before.max(), after.max())
+        assert lo - 0.1 < v[near].min() and v[near].max() < hi + 0.1, (j, lo, hi, v[near].min(), v[near].max())
+        worst.append(float(np.max(step[near[1:]])))
+        assert worst[-1] < change + 0.05, (j, change, worst[-1])
     # the stylus ran head on into the end cap of the final straight where it meets the last
-    # disc: 10.4 -> 2.6 -> 28 mm/s in three ticks (a step of 14 mm/s); now 0.5. The other joins
-    # keep a kink of about 1 degree: a new contact is born at zero overlap while the stylus sits
-    # at the top-up's overlap in the piece it leaves (about 1.5 mm/s, from the start)
-    assert worst[-1] < 1.0, worst
-    assert max(worst) < 2.5, worst
+    # disc: 10.4 -> 2.6 -> 28 mm/s in three ticks (a step of 14 mm/s); then 0.5, now 0.3
+    assert worst[-1] < 0.35, worst
+    assert max(worst) < 0.8, worst  # was 1.7 (at the concave arc's join with the last disc)
+
+
+def test_a_disc_holds_a_tool_that_comes_at_its_arc_from_free_space():
+    # the discs act only over their arcs, switched where the tool is: here 5 mm from the join
+    backend = make("contour")
+    (cx, cy), radius = backend.world.discs[0]
+    for twist, ticks in ((Twist(50.0, 0.0, 0.0), 300), (Twist(0.0, cy / 2.0, 0.0), 100),
+                         (Twist(0.0, 0.0, 0.0), 50), (Twist(-5.0, 0.0, 0.0), 250), (Twist(0.0, 0.0, 0.0), 50)):
+        for _ in range(ticks):
+            backend.command(twist)
+            backend.step()
+    st = backend.read()
+    assert st.flange.x == pytest.approx(cx + radius + STYLUS_RADIUS - 7.5)  # 7.5 mm past the apex
+    assert st.pose.x == pytest.approx(cx + radius + STYLUS_RADIUS, abs=0.02)  # held on the arc
+    assert st.pose.y == pytest.approx(cy, abs=0.01)
+    assert -st.wrench.fx == pytest.approx(backend.stiffness[0] * (st.pose.x - st.flange.x), rel=0.02)
 
 
 def test_the_measured_velocity_is_steady_on_the_straight_parts(contour_follow):
@@ -456,3 +487,6 @@ def test_fast_and_public_pymunk_paths_agree():
         return [s.wrench.fy for s in hold_force(backend, 10.0, 60)]
 
     assert run(True) == pytest.approx(run(False), abs=1e-9)
+    # and past a join on the contour, where the pieces are switched between substeps
+    fast, public = _follow_contour(until=205.0), _follow_contour(until=205.0, fast=False)
+    assert fast["vx"] == pytest.approx(public["vx"], abs=1e-9)

@@ -46,7 +46,9 @@ What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in 
    concave arc (a world's ``hollows``) a one-sided slide joint keeping the tool tip inside its
    circle (see ``_hollow``); straight pieces would kink the tool's path at every joint. A
    straight that ends tangent to a disc has no end cap there (see ``_open_end``): the disc
-   stands for it.
+   stands for it. For a round tool each disc (given its ``disc_sweeps``) and each hollow acts
+   only over its own arc, switched exactly where the pieces join (see ``_switch_pieces``), so
+   the tool passes from one piece to the next at the overlap it is kept at, tangentially.
 4. **Measurement.** ``read()`` reports the tool tip pose (quantised by the resolution on the
    encoder axes), the tool
    twist (not quantised: a tachometer), the wrench plus Gaussian sensor noise (``noise`` std on
@@ -83,6 +85,13 @@ _SPRING_ARM = 1.0e6  # mm
 # Contacts: overlap beyond the world's contact_slop is removed with a time constant of 5 ms
 # (pymunk's default is tuned for 60 Hz games in pixels).
 _BIAS = math.exp(-200.0)
+# Switching the pieces of a curved edge where they join (see _switch_pieces): both neighbours act
+# over this much travel about the join (mm along the edge), and a hollow's joint holds the tool
+# this far inside the overlap it keeps (mm), so that it already holds when it is switched on.
+_HANDOVER = 1.0e-3
+_HOLD = 1.0e-5
+_OFF = pymunk.ShapeFilter(categories=0)  # a disc that collides with nothing
+_ON = pymunk.ShapeFilter()
 
 
 def _expm2(m: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
@@ -190,8 +199,7 @@ class PymunkBackend:
             u0[0] += self._dist_offset[0]
             u0[1] += self._dist_offset[1]
         fb, sp = self._flange, self._space
-        if self._hollows:
-            self._update_hollows()
+        fine = self._pieces and self._switch_period()
         p, v = self._p, self._v
         ox, oy = self._offset(self._tick)
         # re-anchor: no drift between the loop and the kinematic body (in the workpiece's frame)
@@ -210,14 +218,24 @@ class PymunkBackend:
         if self._step_fn is not None and not self._first:
             step, setv, setw = self._step_fn
             space, body, dt = sp._space, fb._body, self._dt
-            for row in rows[:-2]:
-                setv(body, (row[0], row[1]))
-                setw(body, row[2])
-                step(space, dt)
+            if fine:  # a join is near: switch the pieces at the substep where the tool passes it
+                switch = self._switch_ahead
+                for row in rows[:-2]:
+                    setv(body, (row[0], row[1]))
+                    setw(body, row[2])
+                    switch()
+                    step(space, dt)
+            else:
+                for row in rows[:-2]:
+                    setv(body, (row[0], row[1]))
+                    setw(body, row[2])
+                    step(space, dt)
         else:
             for row in rows[:-2]:
                 fb.velocity = (row[0], row[1])
                 fb.angular_velocity = row[2]
+                if fine:
+                    self._switch_ahead()
                 sp.step(self._dt)
             self._first = False
         self._p, self._v = rows[-2], rows[-1]
@@ -342,11 +360,13 @@ class PymunkBackend:
         self._wp_vel = (world.velocity * ax, world.velocity * ay)
         self._minus_wp_vel = (-self._wp_vel[0], -self._wp_vel[1], 0.0)
         shapes = []
+        discs = []
         for centre, radius in world.discs:
             disc = pymunk.Circle(body, radius, centre)
             disc.friction = world.friction
             disc.elasticity = 0.0
             shapes.append(disc)
+            discs.append(disc)
         round_tool = world.tool.kind == "circle"
         chains = world.collision_chains() + (() if round_tool else world.hollow_chains())
         for chain in chains:
@@ -396,7 +416,14 @@ class PymunkBackend:
         self._settle_target = 0.25 * world.contact_slop if world.tool.kind == "circle" else 0.0
         self._space, self._tool, self._flange, self._workpiece = space, tool, flange, body
         self._friction = world.friction
-        self._hollows = [self._hollow(body, tool, hollow, world) for hollow in world.hollows] if round_tool else []
+        hollows = [self._hollow(body, tool, hollow, world) for hollow in world.hollows] if round_tool else []
+        self._pieces = self._switched_pieces(world, discs, hollows) if round_tool else []
+        self._drags = [h for h in self._pieces if h[1] is not None]
+        joins = {(round(cx + rr * math.cos(a), 9), round(cy + rr * math.sin(a), 9))
+                 for _, _, cx, cy, _, rr, a0, sign, sweep, _, _ in self._pieces for a in (a0, a0 + sign * sweep)}
+        self._joins = sorted(joins)  # where the tool tip passes from one piece to the next
+        if self._pieces:
+            self._switch_pieces(start.x, start.y)
         self._p = [start.x, start.y, start.az]
         self._v = [0.0, 0.0, 0.0]
         self._xd = (start.x, start.y, start.az)
@@ -443,14 +470,16 @@ class PymunkBackend:
         rings the tool's spring-damper, seen as chatter in the measured velocity. The arc's exact
         contact is ``|tip - centre| <= R - r`` (r the stylus radius): a slide joint from the
         centre to the tool tip, one-sided like a contact, acting only while the tool is over the
-        arc (:meth:`_update_hollows`). It holds the tool at the overlap the sliding contacts are
+        arc (:meth:`_switch_pieces`). It holds the tool at the overlap the sliding contacts are
         kept at (the top-up's target), so the force does not step where the arc meets its
-        neighbours. A joint has no friction: with friction a pivot joint with no position
-        correction resists the tool's sliding with at most ``friction * N`` (Coulomb), N the
-        joint's force of the last substep.
+        neighbours; ``_HOLD`` less, because a slide joint acts only once it is stretched: switched
+        on with the tool exactly at its reach, it would let the tool go for a substep, and the
+        spring throws the light tool 0.02 mm into the material (80 mm/s). A joint has no
+        friction: with friction a pivot joint with no position correction resists the tool's
+        sliding with at most ``friction * N`` (Coulomb), N the joint's force of the last substep.
         """
         centre, radius, angle0, sweep = hollow
-        reach = radius - world.tool.radius + self._settle_target
+        reach = radius - world.tool.radius + self._settle_target - _HOLD
         joint = pymunk.SlideJoint(body, tool, centre, (0.0, 0.0), 0.0, reach)
         joint.error_bias = _BIAS  # the contacts' 5 ms
         drag = None
@@ -458,31 +487,96 @@ class PymunkBackend:
             drag = pymunk.PivotJoint(body, tool, (0.0, 0.0), (0.0, 0.0))
             drag.max_bias = 0.0  # velocity only: friction, no spring back to a place
             drag.max_force = 0.0
-        # [joint, drag, centre, radius, start angle, sweep sign, |sweep|, in the space]
-        return [joint, drag, centre, radius, angle0, math.copysign(1.0, sweep), abs(sweep), False]
+        # [joint, drag, centre, radius, start angle, sweep sign, |sweep|] (see _switched_pieces)
+        return [joint, drag, centre, radius, angle0, math.copysign(1.0, sweep), abs(sweep)]
 
-    def _update_hollows(self) -> None:
-        """Once a period: each hollow's joint acts while the tool tip is over its arc.
+    def _switched_pieces(self, world: World, discs: list, hollows: list) -> list:
+        """The pieces that act only over their own arc: the discs (with sweeps) and the hollows.
 
-        Over the arc means at a polar angle inside the arc's sweep and no farther from the centre
-        than the arc (beyond, the tip would be inside the material: the sector reaches far past
-        the plate). Where the arc meets its neighbours they are tangent to it, so switching at the
-        start of a period, up to one period's travel late, misplaces the tool by (v·T)²/2R: below
-        a micrometre at 10 mm/s.
+        Each is ``[disc shape or hollow joint, the hollow's friction joint, cx, cy, radius,
+        tip-path radius, start angle, sweep sign, |sweep|, acting, is a hollow]``; the tip-path
+        radius is where the tool tip runs (``R + r`` round a disc, ``R - r`` in a hollow), for
+        finding the joins. Discs without ``disc_sweeps`` are not switched: they act everywhere.
         """
-        x, y = self._tool.position
+        r = world.tool.radius
+        pieces = []
+        if len(world.disc_sweeps) == len(discs):
+            for disc, ((cx, cy), radius), (angle0, sweep) in zip(discs, world.discs, world.disc_sweeps):
+                pieces.append([disc, None, cx, cy, radius, radius + r, angle0, math.copysign(1.0, sweep),
+                               abs(sweep), True, False])
+        for joint, drag, (cx, cy), radius, angle0, sign, sweep in hollows:
+            pieces.append([joint, drag, cx, cy, radius, radius - r, angle0, sign, sweep, False, True])
+        return pieces
+
+    def _switch_period(self) -> bool:
+        """Once a period: switch the pieces for where the tool is; True when a join is near.
+
+        Near means the tool tip may reach a join within this period (twice the distance it
+        would travel at its speed or at the commanded one, whichever is larger, plus 0.5 mm):
+        then the pieces are switched before every substep (:meth:`_switch_ahead`).
+        """
+        tool = self._tool
+        x, y = tool.position
+        self._switch_pieces(x, y)
+        for h in self._drags:
+            if h[9]:  # a hollow's Coulomb friction: the normal force of the last substep
+                h[1].max_force = self._friction * h[0].impulse / self._dt
+        vx, vy = tool.velocity
+        cvx, cvy, _ = self._twist
+        reach = 0.5 + 2.0 * self.period * math.sqrt(max(vx * vx + vy * vy, cvx * cvx + cvy * cvy))
+        reach *= reach
+        for jx, jy in self._joins:
+            dx, dy = x - jx, y - jy
+            if dx * dx + dy * dy < reach:
+                return True
+        return False
+
+    def _switch_ahead(self) -> None:
+        """Before a substep: switch the pieces for where the substep will find the tool.
+
+        pymunk moves the bodies first in a step (by the velocity of the last), then finds the
+        contacts there, so the pieces act at the right place within ``_HANDOVER``.
+        """
+        tool, dt = self._tool, self._dt
+        x, y = tool.position
+        vx, vy = tool.velocity
+        self._switch_pieces(x + vx * dt, y + vy * dt)
+
+    def _switch_pieces(self, x: float, y: float) -> None:
+        """Let each disc and hollow act while the tool tip at ``(x, y)`` is over its arc.
+
+        A whole disc would reach a stylus riding the neighbouring piece before the join: the
+        stylus overlaps its piece by the top-up's target ``o`` (:meth:`_keep_contact`), and a
+        new contact is born at zero overlap, so it met the disc ``sqrt(2·o·(R + r))``, about
+        1.4 mm, early, at a 1 degree kink, and the solver's step against the new contact showed
+        in the measured velocity: dips of up to 1.7 mm/s at 10 mm/s, 3.3 mm/s at 20 mm/s. Past the
+        join the two contacts, a fraction of a degree apart, shared the load for a millimetre
+        and held the tool back (0.5 mm/s). Over its own arc only, a disc takes the tool over at
+        the join itself, where the pieces' overlapped surfaces are tangent. Both neighbours act
+        over ``_HANDOVER`` about the join, so that one of them always holds.
+
+        Over the arc: at a polar angle inside the arc's sweep (widened by ``_HANDOVER``); for a
+        hollow also no farther from the centre than the arc (beyond, the tip would be inside the
+        material: the sector reaches far past the plate). A disc's rim off its arc lies inside
+        the workpiece, where the tool cannot be.
+        """
         space = self._space
-        for h in self._hollows:
-            joint, drag, (cx, cy), radius, angle0, sign, sweep, on = h
+        tau = 2 * math.pi
+        for h in self._pieces:
+            part, drag, cx, cy, radius, _, angle0, sign, sweep, on, hollow = h
             dx, dy = x - cx, y - cy
-            u = ((math.atan2(dy, dx) - angle0) * sign) % (2 * math.pi)
-            over = u <= sweep and dx * dx + dy * dy <= radius * radius
-            if over != on:
-                h[7] = over
-                parts = (joint,) if drag is None else (joint, drag)
+            margin = _HANDOVER / radius
+            over = ((math.atan2(dy, dx) - angle0) * sign + margin) % tau <= sweep + 2 * margin
+            if hollow:
+                over = over and dx * dx + dy * dy <= radius * radius
+            if over == on:
+                continue
+            h[9] = over
+            if hollow:
+                parts = (part,) if drag is None else (part, drag)
                 space.add(*parts) if over else space.remove(*parts)
-            if over and drag is not None:
-                drag.max_force = self._friction * joint.impulse / self._dt
+            else:
+                part.filter = _ON if over else _OFF
 
     # ---- the position resolution ----------------------------------------------------------------
 

@@ -148,7 +148,10 @@ class World:
     ``chains`` are polylines in world coordinates (a chain whose last point equals its first is
     closed); ``params`` holds every parameter with defaults filled in (canonical units).
     ``discs`` are solid circles ``(centre, radius)``: a physics engine may model a convex arc by
-    one exactly instead of by straight pieces (see :meth:`collision_chains`). ``hollows`` are the
+    one exactly instead of by straight pieces (see :meth:`collision_chains`). ``disc_sweeps``, if
+    given, holds one ``(angle0, sweep)`` per disc: the part of its rim that is workpiece edge
+    (the rest lies inside the workpiece), so that an engine may let the disc act only there and
+    hand the tool over to the neighbouring pieces exactly where they join. ``hollows`` are the
     concave arcs ``(centre, radius, angle0, sweep)`` (the material lies outside the circle, over
     the polar angles ``angle0 .. angle0 + sweep``): an engine may keep a round tool inside such a
     circle exactly, or collide with :meth:`hollow_chains`, their straight pieces.
@@ -166,6 +169,7 @@ class World:
     contact_slop: float = 0.05
     solid_chains: Optional[tuple[tuple[Point, ...], ...]] = None
     hollows: tuple[tuple[Point, float, float, float], ...] = ()
+    disc_sweeps: tuple[tuple[float, float], ...] = ()
 
     def collision_chains(self) -> tuple[tuple[Point, ...], ...]:
         """The polylines to collide with: ``chains`` less the parts ``discs`` and ``hollows`` stand for."""
@@ -375,12 +379,15 @@ def contour(**params: float) -> ContourWorld:
     # with a jolt; a disc has no corners. The concave one is a hollow, the inside of its circle:
     # on straight pieces the stylus centre path has a 1 degree kink at every joint, and each kink
     # is a velocity jolt that rings the tool's spring-damper, so the measured velocity chattered
-    # there (about 2 mm/s tick to tick at 10 mm/s) and so did the tracking estimate.
+    # there (about 2 mm/s tick to tick at 10 mm/s) and so did the tracking estimate. A disc
+    # stands only for its half of the rim (disc_sweeps): the whole disc reaches a stylus that
+    # rides the neighbouring piece a millimetre before the join, at a 1 degree kink.
     convex = [pc for pc in pieces if pc.kind == "arc" and pc.sweep > 0]
     concave = [pc for pc in pieces if pc.kind == "arc" and pc.sweep < 0]
     back = (pt, end, (-margin, end[1]), (-margin, y0), (straight, y0))
     return ContourWorld("contour", Pose(0.0, 0.0, 0.0), _stylus(), (tuple(chain),), p,
                         discs=tuple((pc.centre, r) for pc in convex), solid_chains=(back,),
+                        disc_sweeps=tuple((pc.angle0, pc.sweep) for pc in convex),
                         hollows=tuple((pc.centre, r, pc.angle0, pc.sweep) for pc in concave),
                         pieces=tuple(pieces), radius=r)
 
