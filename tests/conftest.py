@@ -1,5 +1,15 @@
-# conftest.py - shared pytest options: `--update-goldens` rewrites golden files
+# conftest.py - shared pytest options: `--update-goldens` rewrites golden files; hypothesis in CI
+import os
+
 import pytest
+from hypothesis import settings
+
+# CI (`CI=true`, as `.ci/run` is started) replays the same examples every run, so a landing is
+# never decided by a lucky draw; locally each run explores new ones. The database stays off in
+# CI so a clean clone behaves like every other.
+settings.register_profile("ci", derandomize=True, database=None)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 def pytest_addoption(parser):
