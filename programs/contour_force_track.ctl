@@ -34,9 +34,9 @@ task follow(v = speed, f = press) {
         y:  force f using PI(kp = 0.75, ki = 8.3 /s)
         az: track on force using I(ki = 1 /s)
     } until {
-        distance > 1100 mm          => done
-        y force < 0.5 N for 0.1 s   => fail "lost contact"
-        time > 200 s                => fail "timeout"
+        distance > 1100 mm        => done
+        y force < 0.5 N for 0.1 s => fail "lost contact"
+        time > 200 s              => fail "timeout"
     }
 }
 

@@ -28,8 +28,8 @@ task follow(f = press) {
         y:  force f using PI
         az: velocity 0 rad/s
     } until {
-        time > 10 s                 => done
-        y force < 0.5 N for 2 s     => fail "lost contact"
+        time > 10 s             => done
+        y force < 0.5 N for 2 s => fail "lost contact"
     }
 }
 

@@ -23,10 +23,10 @@ task follow(f = press) {
         x:  velocity 0 mm/s
         y:  force f using PI
         az: velocity 0 rad/s
-        feedforward y wall_speed          # the workpiece's known velocity, task frame
+        feedforward y wall_speed  # the workpiece's known velocity, task frame
     } until {
-        time > 10 s                 => done
-        y force < 0.5 N for 0.5 s   => fail "lost contact"
+        time > 10 s               => done
+        y force < 0.5 N for 0.5 s => fail "lost contact"
     }
 }
 

@@ -8,7 +8,7 @@
 world insertion { tilt = 3 deg, offset = 1 mm }
 
 robot {
-    compliance { x: 0.2 mm/N  y: 0.2 mm/N  az: 0.0001 rad/(N*mm) }
+    compliance { x: 0.2 mm/N, y: 0.2 mm/N, az: 0.0001 rad/(N*mm) }
     limit force 80 N
 }
 
@@ -18,23 +18,23 @@ frame peg {
 }
 
 task insert {
-    move compliantly in peg {          # approach under force control in every direction
+    move compliantly in peg {  # approach under force control in every direction
         x:  force 0 N
         y:  force 10 N
         az: force 0 N*mm
     } until {
-        y force > 8 N for 0.1 s     => next      # landed on the chamfer or the edge
-        y position > 6 mm           => next      # or slipped straight into the mouth
+        y force > 8 N for 0.1 s => next  # landed on the chamfer or the edge
+        y position > 6 mm       => next  # or slipped straight into the mouth
     }
 
-    move compliantly in peg {          # insert: velocity along the hole, comply sideways
+    move compliantly in peg {  # insert: velocity along the hole, comply sideways
         x:  force 0 N
         y:  velocity 5 mm/s
         az: force 0 N*mm
     } until {
-        y position > 43 mm          => done      # 38 mm below the mouth
-        y force > 40 N              => fail "jammed"
-        time > 20 s                 => fail "timeout"
+        y position > 43 mm => done  # 38 mm below the mouth
+        y force > 40 N     => fail "jammed"
+        time > 20 s        => fail "timeout"
     }
 }
 

@@ -28,9 +28,9 @@ task follow {
         y:  force 10 N using PI(kp = 0.75, ki = 8.3 /s)
         az: track on velocity using I(ki = 1 /s)
     } until {
-        x force > 5 N for 0.1 s     => done      # the end stop
-        y force < 0.5 N for 0.2 s   => fail "lost contact"
-        time > 120 s                => fail "timeout"
+        x force > 5 N for 0.1 s   => done  # the end stop
+        y force < 0.5 N for 0.2 s => fail "lost contact"
+        time > 120 s              => fail "timeout"
     }
 }
 

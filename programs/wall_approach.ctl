@@ -21,22 +21,22 @@ frame surface {
 }
 
 task approach(f = press) {
-    move compliantly in surface {       # free space: only the force law drives the tool
+    move compliantly in surface {  # free space: only the force law drives the tool
         x:  velocity 0 mm/s
         y:  force f using PI
         az: velocity 0 rad/s
     } until {
-        y force > 0.1 N       => next   # contact
-        time > 5 s            => fail "no wall within reach"
+        y force > 0.1 N => next  # contact
+        time > 5 s      => fail "no wall within reach"
     }
 
-    move compliantly in surface {       # the collision: same law, so no kick at the switch
+    move compliantly in surface {  # the collision: same law, so no kick at the switch
         x:  velocity 0 mm/s
         y:  force f using PI
         az: velocity 0 rad/s
     } until time > 2 s
 
-    move compliantly in surface {       # a force step of f
+    move compliantly in surface {  # a force step of f
         x:  velocity 0 mm/s
         y:  force 2 * f using PI
         az: velocity 0 rad/s
