@@ -130,3 +130,14 @@ def test_trailing_comments_of_consecutive_lines_line_up():
         "    noise 0.1 N\n"  # a line without a comment ends the run
         "    resolution 0.01 mm  # c\n"
         "}\n")
+
+
+# The two programs of DESIGN.md are kept exactly as written there (hand-aligned comments).
+AS_IN_DESIGN = {"contour.ctl", "insertion.ctl"}
+
+
+@pytest.mark.parametrize("path", sorted(p for p in (ROOT / "programs").glob("*.ctl") if p.name not in AS_IN_DESIGN),
+                         ids=lambda p: p.stem)
+def test_example_programs_are_in_canonical_style(path):
+    text = path.read_text(encoding="utf-8")
+    assert format_source(text, str(path)) == text, f"run `ctl fmt -w {path.relative_to(ROOT)}`"
