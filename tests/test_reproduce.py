@@ -3,7 +3,7 @@
 
 One full (not quick) reproduction runs once per session (a few seconds on two cores); each
 claim is a test case asserting its verdict. Claims our runtime does not reproduce yet are
-strict ``xfail`` with the reason (``notes/reproduce_needs.md`` has the details): they turn
+strict ``xfail`` with the reason: they turn
 into failures the day they start to pass, so the list stays honest. The rest checks the
 machinery: determinism, the theory against the compiler's model, the runner, the CLI.
 """
@@ -24,7 +24,7 @@ from ctl_lang.reproduce import reproduce, select_claims, theory
 from ctl_lang.reproduce.analysis import overshoot, rise_time
 from ctl_lang.reproduce.runner import Run, experiment_text, run_all, run_one
 
-# Claims the runtime does not reproduce today, and why (see notes/reproduce_needs.md).
+# Claims the runtime does not reproduce today, each with why (none at present).
 KNOWN_GAPS: dict[str, str] = {}
 
 

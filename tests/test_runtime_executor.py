@@ -61,7 +61,7 @@ def test_contact_is_lost_when_the_wall_is_faster_than_k_vx_times_f_d():
     """Paper eq. (17)."""
     fd, kvx = 10.0, C0 * 11.0
     # the wall recedes from t = 0 while the robot starts from rest (no proportional kick at the
-    # setpoint step, laws.md): at 0.8 K_vx F_d it catches up after 0.7 s, so allow 1 s
+    # setpoint step, docs/laws.md): at 0.8 K_vx F_d it catches up after 0.7 s, so allow 1 s
     p = plan(move([vel("x", 0.0), force("y", fd), vel("az", 0.0)],
                   until(("y force < 0.01 N for 1 s", "fail", "lost contact"), ("time > 8 s", "done"))))
     slow = execute(p, SpringWall(wall=0.0, wall_velocity=0.8 * kvx * fd))
@@ -80,7 +80,7 @@ def test_ramped_setpoint_is_followed():
     mid = np.argmin(abs(tr["t"] - 1.5))
     assert tr["sp_y"][mid] == pytest.approx(11.0, abs=0.1)
     # the wall does not move; the PI (kp 1, ki 11 /s) has its P term on the measured force, so
-    # a setpoint ramp of 6 N/s lags by 6 N/s * (1 + kp) / ki (laws.md; the error form: 6/ki)
+    # a setpoint ramp of 6 N/s lags by 6 N/s * (1 + kp) / ki (docs/laws.md; the error form: 6/ki)
     assert tr["fy"][mid] == pytest.approx(11.0 - 6.0 * (1.0 + 1.0) / 11.0, abs=0.15)
     assert tr["fy"][-1] == pytest.approx(20.0, abs=0.05)
 

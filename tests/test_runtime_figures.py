@@ -63,7 +63,7 @@ def test_contour_force_error_on_the_arcs_matches_eq_25(contour):
     concave = np.mean(error[(kinds == "concave") & away])
     assert convex > 0 > concave  # pressing less on a convex arc, more on a concave one
     # each arc within 20 %; the excess over eq. (25) is the position loop's lag 2*zeta/omega in
-    # the turning frame (about +14 % with ki = 1 /s), see notes/readme_runtime.md
+    # the turning frame (about +14 % with ki = 1 /s), see the README, "Measured"
     for measured in (convex, -concave):
         assert measured == pytest.approx(predicted, rel=0.20)
 

@@ -14,11 +14,11 @@ from runtime_fakes import cond
 T = 0.02
 
 
-# ---- laws (notes/laws.md) --------------------------------------------------------------------
+# ---- laws (docs/laws.md) --------------------------------------------------------------------
 
 def test_pi_velocity_form_matches_the_position_form():
     """Summing the PI's velocity over the ticks gives c*(-kp*(F - F_0) + ki*sum(e*T)) — paper
-    eq. (11) with the proportional term on the measured force (setpoint weight 0, laws.md)."""
+    eq. (11) with the proportional term on the measured force (setpoint weight 0, docs/laws.md)."""
     c, kp, ki = 0.32, 0.75, 8.3
     law = PILaw(kp, ki, c, T)
     forces = [0.0, 2.0, 5.0, 5.0, 11.0, 10.0, 7.5]

@@ -97,7 +97,7 @@ def test_the_delay_costs_margin():
 
 
 def test_the_paper_verdicts_and_margins():
-    # notes/laws.md: gain margins at 50 Hz with the position setpoint held over the period
+    # docs/laws.md: gain margins at 50 Hz with the position setpoint held over the period
     assert stability.gain_margin("PI", (1.0, 11.0), PAPER) == pytest.approx(5.71, abs=0.01)
     assert stability.gain_margin("PI", (0.75, 8.3), PAPER) == pytest.approx(7.56, abs=0.01)
     assert stability.gain_margin("I", (5.5,), PAPER) == pytest.approx(3.0, abs=0.01)

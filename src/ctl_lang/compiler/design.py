@@ -23,7 +23,7 @@ Tracking laws (I, PI on the tracking angle) are not normalised by a compliance: 
 gets ``ki = 1 /s`` and ``kp = ki/wp`` (break frequency at the position loop, as eq. 12).
 
 How the runtime executes the laws (velocity form, initialisation, delay) is written in
-``notes/laws.md`` and in :mod:`ctl_lang.compiler.stability`.
+``docs/laws.md`` and in :mod:`ctl_lang.compiler.stability`.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ __all__ = ["LawSpec", "LAW_ARGS", "design_force_law", "design_tracking_law", "K_
 
 DEFAULT_TRACKING_KI = 1.0  # 1/s, paper §5.2: k_ti = 1 /s suffices for the contour
 
-# Accepted law arguments and their kind: gains of the velocity-form laws (laws.md).
+# Accepted law arguments and their kind: gains of the velocity-form laws (docs/laws.md).
 LAW_ARGS: dict[str, dict[str, str]] = {
     "I": {"ki": "rate", "speed": "fraction"},
     "PI": {"kp": "number", "ki": "rate", "speed": "fraction"},

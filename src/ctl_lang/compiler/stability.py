@@ -1,7 +1,7 @@
 # stability.py - the external loop in discrete time: closed-loop poles, gain margin, step response
 """Stability of one external force or tracking loop at the control rate.
 
-The model (the runtime and the pymunk world implement exactly this, see ``notes/laws.md``):
+The model (the runtime and the pymunk world implement exactly this, see ``docs/laws.md``):
 
 * the law runs every ``T = 1/rate`` seconds on the measurement taken at ``t_k`` and its output
   ``v_k`` (a velocity) is sent in the same tick (``delay`` ticks of computation delay, 0 by
@@ -342,7 +342,7 @@ def _step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0)
     T = model.period
     p = [0.0, 0.0, 0.0]
     queue = [0.0] * model.delay
-    F_hist = [0.0, 0.0]  # at rest in contact: F_{-1} = F_{-2} = F_0 = 0 (laws.md)
+    F_hist = [0.0, 0.0]  # at rest in contact: F_{-1} = F_{-2} = F_0 = 0 (docs/laws.md)
     out = []
     for _ in range(int(round(seconds / T)) + 1):
         F = p[1]

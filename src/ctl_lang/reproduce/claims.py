@@ -314,7 +314,7 @@ def _judge_force_step(results, quick):
     kick_rise = an.rise_time(kick.t, kick.force, F_D)
     return Verdict(_model_rise(data), rise, rel, _ok(rel) and rel <= 0.15,
                    f"position step {pos_rise:.3f} s (sim); force-step overshoot {100 * over:.0f} %. "
-                   f"The PI's proportional term acts on the measured force (laws.md); on the error "
+                   f"The PI's proportional term acts on the measured force (docs/laws.md); on the error "
                    f"instead, its setpoint kick c·kp·F_d would give {kick_rise:.3f} s in the model")
 
 

@@ -90,7 +90,7 @@ def force_loop(*, kp: float, ki: float, compliance: float, force: float, omega: 
     step force in the actuation from ``disturbance_at`` on, acting on a position servo of
     stiffness ``servo_stiffness`` (N/mm) — it deflects the robot by F/k_pp in steady state,
     filtered by h(s) (eq. 19). ``setpoint_weight`` b lets the proportional term act on
-    ``b·F_d - F``: 0 (the default) is the law the runtime executes (laws.md: the proportional
+    ``b·F_d - F``: 0 (the default) is the law the runtime executes (docs/laws.md: the proportional
     part sees the measured force only), 1 eq. 11 in error form (a setpoint step kicks the
     position setpoint by ``c·kp·F_d`` at once).
     ``delay`` is the computation delay in ticks (the command of tick k acts from tick k+delay).

@@ -3,7 +3,7 @@
 
 The paper writes each law in position form ``x_d = g_c(s)·e`` with ``e = F_d − F``; the runtime's
 output is a velocity (the backend integrates the commanded twist into position setpoints), so
-each law is its backward-difference derivative (exactly the forms of ``/work/notes/laws.md``, the
+each law is its backward-difference derivative (exactly the forms of ``docs/laws.md``, the
 ones the compiler's stability check assumes):
 
 * **I** (paper eq. 8):  ``v_k = c·ki·e_k``
