@@ -292,8 +292,8 @@ def test_ctl_compile_prints_a_table_per_move():
     out = ctl("compile", "programs/contour.ctl")
     assert out.returncode == 0, out.stderr
     assert "move 2: task follow, line 26" in out.stdout
-    assert "PI kp 0.75 ki 8.3 /s" in out.stdout and "2.656 mm/(s*N)" in out.stdout
-    assert "PI kp 1 ki 11 /s (designed)" in out.stdout
+    assert "PI kp 0.75, ki 8.3 /s" in out.stdout and "2.656 mm/(s*N)" in out.stdout
+    assert "PI kp 1, ki 11 /s (designed)" in out.stdout
     assert "arc force error 0.4706 N" in out.stdout
 
 

@@ -263,7 +263,7 @@ def test_state_plan_trace_and_help(tmp_path):
     assert "world wall { gap = 5 mm }" in state and "since the start state: 1 execution" in state
     assert "params       press" in state and "frames       f" in state
     assert s.submit(":plan")
-    assert "y   force 10 N" in lines[-1] and "PI(kp = 1" in lines[-1] and "K_vx" in lines[-1]
+    assert "y   force 10 N" in lines[-1] and "PI kp 1, ki 11 /s (designed)" in lines[-1] and "K_vx" in lines[-1]
     csv = tmp_path / "t.csv"
     assert s.submit(f":trace {csv}")
     header = csv.read_text().splitlines()[0].split(",")

@@ -52,7 +52,7 @@ def test_unstable_law_is_an_error_with_its_position_and_the_largest_stable_gain(
     assert (diag.line, diag.col) == (6, 19)  # the `using PI(...)` of line 6
     assert "unstable at 50 Hz" in diag.message and "y" in diag.message
     margin = stability.gain_margin("PI", (1.0, 60.0), PAPER)
-    assert f"ki {60 * margin:.3g} /s" in diag.hint and f"{margin:.0%}" in diag.hint
+    assert f"ki {60 * margin:.4g} /s" in diag.hint and f"{margin:.0%}" in diag.hint
     assert "t.ctl:6:19" in info.value.render(text)
 
 

@@ -51,28 +51,12 @@ def handle(args) -> int:
 
 # ---- the readable table -------------------------------------------------------------------
 
-_SETPOINT_UNITS = {("velocity", False): "mm/s", ("velocity", True): "rad/s",
-                   ("force", False): "N", ("force", True): "N*mm"}
-
-
 def _g(x: float) -> str:
     return f"{x:.4g}"
 
 
 def _law(d) -> str:
-    law = d.law
-    if law is None:
-        return "-"
-    if law.type == "I":
-        text = f"I ki {_g(law.ki)} /s"
-    elif law.type == "PI":
-        text = f"PI kp {_g(law.kp)} ki {_g(law.ki)} /s"
-    else:
-        g1, g2, g3 = law.gains
-        text = f"state_feedback g1 {_g(g1)} /s g2 {_g(g2)} g3 {_g(g3)} s"
-    if law.designed:
-        text += " (designed" + (f", speed {law.speed:.0%})" if law.speed != 1.0 else ")")
-    return text
+    return d.law.describe(origin=True) if d.law is not None else "-"
 
 
 def _kvx(d) -> str:
@@ -87,8 +71,7 @@ def _kvx(d) -> str:
 def _setpoint(d) -> str:
     if d.mode == "track":
         return f"on {d.source}"
-    unit = _SETPOINT_UNITS[(d.mode, d.rotational)]
-    text = f"{_g(d.setpoint)} {unit}"
+    text = f"{_g(d.setpoint)} {d.setpoint_unit}"
     if d.setpoint_expr is not None:
         from ..syntax.printer import expr_text
         text = expr_text(d.setpoint_expr)

@@ -636,15 +636,15 @@ class Lowerer:
             plan.predictions["rise_time_90"] = round(rise, 4)
         rate = f"{self.robot.rate:g} Hz"
         if not result.stable:
-            self._error(node, f"{what} is unstable at {rate}: {_law_text(law)} gives a closed-loop pole at "
+            self._error(node, f"{what} is unstable at {rate}: {law.describe()} gives a closed-loop pole at "
                               f"|z| = {result.spectral_radius:.3f}",
                         f"the largest stable gains of this form are {result.gain_margin:.0%} of these: "
-                        f"{_law_text(_scaled(law, result.gain_margin))}" if result.gain_margin > 0 else
+                        f"{_scaled(law, result.gain_margin).describe()}" if result.gain_margin > 0 else
                         "lower the gains or raise the rate")
         elif result.nearly_unstable:
             self._move_warnings.append(self._warning(
                 node, f"{what} is nearly unstable at {rate}: the gains are {1 / result.gain_margin:.0%} of the "
-                      f"stability limit (limit: {_law_text(_scaled(law, result.gain_margin))})",
+                      f"stability limit (limit: {_scaled(law, result.gain_margin).describe()})",
                 "lower the gains (e.g. `speed = 50 %`) or raise the rate"))
 
     def visit_Until(self, node: ast.Until, scope: _Scope) -> list[UntilPlan]:
@@ -779,16 +779,6 @@ def _unit_of(dim: Dim) -> str:
 def _scaled(law: LawPlan, factor: float) -> LawPlan:
     return LawPlan(law.type, kp=law.kp * factor, ki=law.ki * factor, speed=law.speed, designed=law.designed,
                    gains=tuple(g * factor for g in law.gains), poles=law.poles)
-
-
-def _law_text(law: LawPlan) -> str:
-    """``PI kp 1, ki 11 /s``: a law and its gains for messages and tables."""
-    if law.type == "I":
-        return f"I ki {law.ki:.3g} /s"
-    if law.type == "PI":
-        return f"PI kp {law.kp:.3g}, ki {law.ki:.3g} /s"
-    g1, g2, g3 = law.gains
-    return f"state_feedback g1 {g1:.3g} /s, g2 {g2:.3g}, g3 {g3:.3g} s"
 
 
 def _dedupe(items):

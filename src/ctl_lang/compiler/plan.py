@@ -60,6 +60,20 @@ class LawPlan:
     gains: tuple[float, ...] = ()
     poles: tuple[complex, ...] = ()
 
+    def describe(self, origin: bool = False) -> str:
+        """``PI kp 1, ki 11 /s`` for tables and messages; with ``origin``, whether the gains were
+        designed (and scaled by ``speed``): ``PI kp 0.71, ki 7.81 /s (designed, speed 71 %)``."""
+        if self.type == "I":
+            text = f"I ki {self.ki:.4g} /s"
+        elif self.type == "PI":
+            text = f"PI kp {self.kp:.4g}, ki {self.ki:.4g} /s"
+        else:
+            g1, g2, g3 = self.gains
+            text = f"state_feedback g1 {g1:.4g} /s, g2 {g2:.4g}, g3 {g3:.4g} s"
+        if origin and self.designed:
+            text += " (designed" + (f", speed {self.speed * 100:.0f} %)" if self.speed != 1.0 else ")")
+        return text
+
     def to_json(self) -> dict:
         out: dict[str, Any] = {"type": self.type, "kp": self.kp, "ki": self.ki,
                                "speed": self.speed, "designed": self.designed}
@@ -89,6 +103,15 @@ class DirectionPlan:
     @property
     def rotational(self) -> bool:
         return is_rotation(self.name)
+
+    @property
+    def setpoint_unit(self) -> str:
+        """The canonical unit of the setpoint: mm/s, rad/s, N or N*mm ("" when tracked)."""
+        if self.mode == "velocity":
+            return "rad/s" if self.rotational else "mm/s"
+        if self.mode == "force":
+            return "N*mm" if self.rotational else "N"
+        return ""
 
     def to_json(self) -> dict:
         out = {"mode": self.mode, "setpoint": self.setpoint,

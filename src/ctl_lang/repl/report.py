@@ -219,26 +219,6 @@ def plan_warnings(plan) -> list:
     return out
 
 
-_SETPOINT_UNIT = {("velocity", False): "mm/s", ("velocity", True): "rad/s",
-                  ("force", False): "N", ("force", True): "N*mm"}
-
-
-def _law_text(law) -> str:
-    if law is None:
-        return ""
-    if law.type == "state_feedback":
-        gains = ", ".join(f"{g:.4g}" for g in law.gains)
-        return f"state_feedback (gains {gains})"
-    parts = []
-    if law.type == "PI":
-        parts.append(f"kp = {law.kp:.4g}")
-    parts.append(f"ki = {law.ki:.4g} /s")
-    tag = "designed" if law.designed else "as written"
-    if law.speed != 1.0:
-        tag += f", speed {law.speed * 100:.0f} %"
-    return f"{law.type}({', '.join(parts)}) [{tag}]"
-
-
 def plan_text(rec) -> str:
     """``:plan``: the last execution's moves as the compiler planned them."""
     plan = rec.plan
@@ -253,13 +233,13 @@ def plan_text(rec) -> str:
         out.append(f"move {i} ({m.task}, {file}:{line}) in frame {f.name}: origin at {f.origin}, "
                    f"orientation {f.orientation}")
         for name, d in m.directions.items():
-            unit = _SETPOINT_UNIT.get((d.mode, d.rotational), "")
             if d.mode == "track":
                 what = f"track on {d.source}"
             else:
-                sp = "ramp" if d.setpoint_expr is not None else f"{d.setpoint:g} {unit}"
+                sp = "ramp" if d.setpoint_expr is not None else f"{d.setpoint:g} {d.setpoint_unit}"
                 what = f"{d.mode} {sp}"
-            row = f"    {name:<3} {what:<24} {_law_text(d.law)}"
+            law = d.law.describe(origin=True) if d.law else ""
+            row = f"    {name:<3} {what:<24} {law}"
             if d.K_vx is not None:
                 row += f"  K_vx {d.K_vx:.3g}"
             if d.approach_speed is not None:
