@@ -1,10 +1,10 @@
 # check.py - `ctl check FILE [--json]`: parse and check a program, report every problem
 from __future__ import annotations
 
-import json
 import sys
 
 from ..errors import CtlError, render
+from .common import print_json
 from .parse import read_source
 
 __all__ = ["register", "run"]
@@ -50,5 +50,4 @@ def run(args) -> int:
 
 
 def _print_json(ok: bool, errors: list[dict], warnings: list[dict]) -> None:
-    json.dump({"ok": ok, "errors": errors, "warnings": warnings}, sys.stdout, indent=2, ensure_ascii=False)
-    sys.stdout.write("\n")
+    print_json({"ok": ok, "errors": errors, "warnings": warnings})

@@ -35,5 +35,5 @@ def parse_overrides(items: list[str] | None) -> dict[str, str]:
 
 
 def print_json(data) -> None:
-    json.dump(data, sys.stdout, indent=2, sort_keys=False)
+    json.dump(data, sys.stdout, indent=2, ensure_ascii=False)
     sys.stdout.write("\n")

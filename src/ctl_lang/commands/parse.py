@@ -1,10 +1,9 @@
 # parse.py - `ctl parse FILE [--json]`: show the syntax tree of a program
 from __future__ import annotations
 
-import json
 import sys
 
-from .common import read_program
+from .common import print_json, read_program
 
 __all__ = ["register", "run"]
 
@@ -31,8 +30,7 @@ def run(args) -> int:
     text = read_source(args.file)
     program = parse(text, "<stdin>" if args.file == "-" else args.file)
     if args.json:
-        json.dump(dump_json(program), sys.stdout, indent=2, ensure_ascii=False)
-        sys.stdout.write("\n")
+        print_json(dump_json(program))
     else:
         sys.stdout.write(dump_text(program))
     return 0
