@@ -3,7 +3,7 @@
 
 The executor knows nothing of pymunk or of any robot: it talks to an object with this shape::
 
-    backend.space              "planar" (x, y, az) or "spatial"
+    backend.space              "planar" (x, y, az) or "spatial" (x, y, z, ax, ay, az: the *6 values)
     backend.period             control period in s (1 / rate)
     backend.reset(options)     put the world in its start state; options: BackendOptions
     backend.read() -> State    time, tool pose and twist (world frame), wrench at the tool (world)
@@ -22,8 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Optional, Protocol, runtime_checkable
 
-__all__ = ["Pose", "Twist", "Wrench", "State", "BackendOptions", "Backend", "BackendError",
-           "load_backend", "available_backends"]
+__all__ = ["Pose", "Twist", "Wrench", "State", "Pose6", "Twist6", "Wrench6", "State6",
+           "BackendOptions", "Backend", "BackendError", "load_backend", "available_backends"]
 
 
 class Pose(NamedTuple):
@@ -59,6 +59,64 @@ class State(NamedTuple):
     wrench: Wrench  # force sensor reading (noise included)
     commanded: Pose = Pose()  # the position setpoint the backend integrates from the twists
     flange: Pose = Pose()  # the robot flange (before the passive compliance), where known
+
+
+# ---- the spatial protocol (DESIGN.md §8) -------------------------------------------------------
+# A spatial backend (``space = "spatial"``) takes and gives these instead of the planar values.
+# World axes: at reset the tool's axes are the world's (+y pointing at the workpiece, +z at the
+# table of the 3-D worlds) and the tool tip is at the origin, so positions read from the start.
+
+class Pose6(NamedTuple):
+    """Spatial pose of the tool tip in world coordinates.
+
+    Angles are fixed-axis rotations about world x, then y, then z: ``R = Rz(az)·Ry(ay)·Rx(ax)``
+    (the convention of ``orientation fixed to world (ax, ay, az)``).
+    """
+
+    x: float = 0.0  # mm
+    y: float = 0.0  # mm
+    z: float = 0.0  # mm
+    ax: float = 0.0  # rad
+    ay: float = 0.0  # rad
+    az: float = 0.0  # rad
+
+
+class Twist6(NamedTuple):
+    """Spatial velocity of the tool tip, world axes."""
+
+    vx: float = 0.0  # mm/s
+    vy: float = 0.0
+    vz: float = 0.0
+    wx: float = 0.0  # rad/s
+    wy: float = 0.0
+    wz: float = 0.0
+
+
+class Wrench6(NamedTuple):
+    """Spatial wrench the tool exerts on the environment, world axes, moment about the tool tip."""
+
+    fx: float = 0.0  # N
+    fy: float = 0.0
+    fz: float = 0.0
+    mx: float = 0.0  # N*mm
+    my: float = 0.0
+    mz: float = 0.0
+
+
+IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+class State6(NamedTuple):
+    """One reading of a spatial backend (the first five fields line up with :class:`State`)."""
+
+    t: float  # s since reset
+    pose: Pose6  # tool tip pose (measured)
+    twist: Twist6  # measured tool twist
+    wrench: Wrench6  # force/torque sensor reading (noise included)
+    commanded: Pose6 = Pose6()  # the position setpoint integrated from the twists
+    flange: Pose6 = Pose6()  # the robot flange (before the compliant wrist)
+    rotation: tuple = IDENTITY  # tool orientation as a row-major 3x3 matrix (tool axes in world)
+    joints: tuple = ()  # joint angles q1..q6 in rad on an arm; () for `arm point`
 
 
 @dataclass(frozen=True)

@@ -60,11 +60,16 @@ class WorldError(CtlRuntimeError, BackendError):
 # ---- parameters ------------------------------------------------------------------------------
 
 class ParamSpec(NamedTuple):
-    """One world parameter: its dimension, default (canonical units) and meaning."""
+    """One world parameter: its dimension, default (canonical units) and meaning.
+
+    ``size`` > 1: the parameter is written as a tuple, ``tilt = (2 deg, -1.5 deg)``, and its
+    value is a tuple of that many numbers (a single value stands for ``(value, 0, ...)``).
+    """
 
     dim: Dim
-    default: float
+    default: Any
     doc: str
+    size: int = 1
 
 
 _COMMON = {
@@ -92,7 +97,34 @@ WORLD_PARAMS: dict[str, dict[str, ParamSpec]] = {
                   "chamfer": ParamSpec(LENGTH, 1.5, "size of the 45 degree chamfers at the hole mouth"),
                   "gap": ParamSpec(LENGTH, 5.0, "start distance between the lowest peg corner and the surface")},
     "file": {**_COMMON, **_MOVING},
+    # spatial worlds (DESIGN.md §8), simulated by the MuJoCo backend (backends/mujoco_world.py)
+    "wall3d": {"friction": _COMMON["friction"],
+               "velocity": ParamSpec(VELOCITY, 0.0, "table velocity along the tool's start +z (away when > 0)"),
+               "gap": ParamSpec(LENGTH, 10.0, "start distance between the tool tip and the table (0 = touching)")},
+    "contour3d": {"friction": _COMMON["friction"],
+                  "gap": ParamSpec(LENGTH, 5.0, "start distance between the stylus and the plate's edge (+y)"),
+                  "table_gap": ParamSpec(LENGTH, 5.0, "start distance between the stylus and the table (+z)")},
+    "insertion3d": {"friction": ParamSpec(DIMENSIONLESS, 0.1, "Coulomb friction coefficient peg-hole"),
+                    "tilt": ParamSpec(ANGLE, (0.0, 0.0), "start tilt of the peg about x and about y", size=2),
+                    "offset": ParamSpec(LENGTH, (0.0, 0.0), "start offset of the peg tip from the hole axis in x and y",
+                                        size=2),
+                    "clearance": ParamSpec(LENGTH, 0.1, "hole diameter minus peg diameter"),
+                    "peg_width": ParamSpec(LENGTH, 30.0, "diameter of the peg"),
+                    "depth": ParamSpec(LENGTH, 40.0, "depth of the hole"),
+                    "chamfer": ParamSpec(LENGTH, 1.5, "size of the 45 degree chamfer at the hole mouth"),
+                    "gap": ParamSpec(LENGTH, 5.0, "start distance between the peg tip and the hole mouth (+z)")},
 }
+
+#: The space of each built-in world; a world file is spatial when it is MJCF (``.xml``).
+WORLD_SPACE: dict[str, str] = {name: ("spatial" if name.endswith("3d") else "planar")
+                               for name in WORLD_PARAMS}
+
+
+def world_space(name: Optional[str] = None, path: Optional[str] = None) -> str:
+    """``planar`` or ``spatial``: the space of a built-in world or a world file."""
+    if path:
+        return "spatial" if str(path).lower().endswith(".xml") else "planar"
+    return WORLD_SPACE.get(name or "wall", "planar")
 
 
 def _resolve_params(world: str, given: Mapping[str, float], where: str) -> dict[str, float]:

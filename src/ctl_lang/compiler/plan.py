@@ -219,15 +219,24 @@ class RobotPlan:
     limits: dict[str, Optional[float]] = field(
         default_factory=lambda: {"force": None, "torque": None, "velocity": None})
     delay: int = 0  # ticks between measurement and applied command: the stability check and execute()
+    # spatial robots (DESIGN.md §8): where the compliant wrist's centre sits relative to the tool
+    # tip, in tool axes (mm; None = at the tip), and which robot drives the flange
+    compliance_centre: Optional[tuple[float, float, float]] = None
+    arm: str = "point"  # point (six ideal decoupled h(s) loops) | ur5e (six-joint arm)
+    servo: str = "computed_torque"  # arm joint servos: computed_torque | independent
 
     @property
     def period(self) -> float:
         return 1.0 / self.rate
 
     def to_json(self) -> dict:
-        return {"omega": self.omega, "zeta": self.zeta, "compliance": dict(self.compliance),
-                "rate": self.rate, "resolution": self.resolution, "noise": self.noise,
-                "limits": dict(self.limits), "delay": self.delay}
+        out = {"omega": self.omega, "zeta": self.zeta, "compliance": dict(self.compliance),
+               "rate": self.rate, "resolution": self.resolution, "noise": self.noise,
+               "limits": dict(self.limits), "delay": self.delay}
+        if len(self.compliance) == 6:  # a spatial robot
+            out.update(compliance_centre=list(self.compliance_centre) if self.compliance_centre else None,
+                       arm=self.arm, servo=self.servo)
+        return out
 
 
 @dataclass
