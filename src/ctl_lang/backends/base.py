@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Optional, Protocol, runtime_checkable
 
 __all__ = ["Pose", "Twist", "Wrench", "State", "Pose6", "Twist6", "Wrench6", "State6",
-           "BackendOptions", "Backend", "BackendError", "load_backend", "available_backends"]
+           "BackendOptions", "Backend", "BackendError", "BackendFault", "load_backend", "available_backends"]
 
 
 class Pose(NamedTuple):
@@ -136,6 +136,20 @@ class BackendOptions:
 
 class BackendError(RuntimeError):
     """A backend could not be created or configured (bad world file, unknown world, ...)."""
+
+
+class BackendFault(RuntimeError):
+    """A backend's own supervision tripped while running: the executor makes a safe stop.
+
+    ``kind`` is the short cause the run reports (``joint limit``, ``joint speed limit``,
+    ``singularity``, ``reach``, ...); the message says what happened and names the joint.
+    Raise it from ``read()``, ``command()`` or ``step()``.
+    """
+
+    def __init__(self, kind: str, message: str):
+        super().__init__(message)
+        self.kind = kind
+        self.message = message
 
 
 @runtime_checkable
