@@ -16,14 +16,17 @@ task insert {
         x:  force 0 N
         y:  force 10 N
         az: force 0 N*mm
-    } until y force > 8 N for 0.1 s
+    } until {
+        y force > 8 N for 0.1 s  => next   # landed on the chamfer or the edge
+        y position > 6 mm        => next   # or slid straight into the mouth (gap 5 mm)
+    }
 
     move compliantly in peg {
         x:  force 0 N
         y:  velocity 5 mm/s
         az: force 0 N*mm
     } until {
-        y displacement > 38 mm   => done
+        y position > 43 mm       => done   # 38 mm below the mouth
         y force > 40 N           => fail "jammed"
         time > 20 s              => fail "timeout"
     }

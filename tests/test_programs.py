@@ -14,11 +14,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PROGRAMS = sorted((ROOT / "programs").glob("*.ctl"))
 
 # contour.ctl and insertion.ctl are the DESIGN.md examples, kept exactly as written there (no
-# header). insertion.ctl cannot finish `done` in the insertion world: its approach ends only on
-# a firm contact, which an aligned peg meets at the bottom of the hole (it enters the 0.1 mm
-# clearance untouched), and its `y displacement > 38 mm` counts from there. peg_in_hole.ctl is
-# the same controller with end conditions that measure depth from the start.
-UNHEADED = {"contour.ctl": "done", "insertion.ctl": "fail"}
+# header); both end `done`, as their comments say.
+UNHEADED = {"contour.ctl": "done", "insertion.ctl": "done"}
 EXIT = {"done": 0, "fail": 1, "stopped": 3}
 
 
