@@ -173,7 +173,7 @@ def test_tracking_needs_a_tracked_frame():
 
 def test_the_checker_handles_every_node_class():
     """A new node class must get a rule in the checker (or be listed as handled by its parent)."""
-    by_parent = {"Program", "Quantity", "Name", "Measure", "BinOp", "Neg", "Call", "Kwarg",
+    by_parent = {"Program", "Quantity", "Name", "Measure", "BinOp", "Neg", "Call", "Kwarg", "Tuple",
                  "DirValue", "CallArg", "TaskParam"}
     for cls in ast.node_classes():
         name = cls.__name__

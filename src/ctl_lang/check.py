@@ -51,6 +51,8 @@ SPACES = {"planar": ("x", "y", "az"), "spatial": ("x", "y", "z", "ax", "ay", "az
 TRANSLATIONS = frozenset({"x", "y", "z"})
 ROTATIONS = frozenset({"ax", "ay", "az"})
 BUILTIN_WORLD_SPACE = "planar"
+#: The translations perpendicular to each rotation's axis, in right-handed order.
+PERPENDICULAR = {"ax": ("y", "z"), "ay": ("z", "x"), "az": ("x", "y")}
 
 
 class Want(NamedTuple):
@@ -101,6 +103,11 @@ ROBOT: dict[str, Want] = {
                                 "rad/(N*mm)", positive=True),
 }
 
+# `arm NAME` and `servo NAME` of a spatial robot (DESIGN.md §8)
+ROBOT_CHOICES: dict[str, tuple[str, ...]] = {"arm": ("point", "ur5e"),
+                                             "servo": ("computed_torque", "independent")}
+
+
 def _world_wants() -> dict[str, dict[str, Want]]:
     """What each built-in world's parameters expect, from the worlds' own table.
 
@@ -121,6 +128,12 @@ def _world_wants() -> dict[str, dict[str, Want]]:
 
 
 WORLDS: dict[str, dict[str, Want]] = _world_wants()
+
+
+def _world_sizes(world: Optional[str]) -> dict[str, int]:
+    """The parameters of a built-in world written as tuples, and their lengths."""
+    from .backends.worlds import WORLD_PARAMS
+    return {name: spec.size for name, spec in WORLD_PARAMS.get(world or "", {}).items() if spec.size > 1}
 
 _MEASURES = ("force", "velocity", "position", "displacement")
 
@@ -229,6 +242,7 @@ class _Checker:
         self.world = "wall"
         self.world_params: dict[str, Want] | None = WORLDS["wall"]
         self.space = space or BUILTIN_WORLD_SPACE
+        self.space_given = space is not None
         self.directions = SPACES[self.space]
         self.arg_dims: dict[tuple[str, str], Dim] = {}
         self.param_lines: dict[str, int] = {}
@@ -300,6 +314,10 @@ class _Checker:
                 self.world, self.world_params = w.name, WORLDS[w.name]
             else:
                 self.world, self.world_params = w.name, None
+            if not self.space_given:  # the world decides the space (DESIGN.md §8)
+                from .backends.worlds import world_space
+                self.space = world_space(w.name, w.path)
+                self.directions = SPACES[self.space]
         for s in statements:
             if isinstance(s, ast.ParamStmt):
                 self.param_lines.setdefault(s.name, s.span.line)
@@ -455,8 +473,10 @@ class _Checker:
             self.error(expr, f"{place} cannot be negative, got {shown}", code="range")
 
     def _kwargs(self, items: tuple[ast.Kwarg, ...], table: dict[str, Want] | None, scope,
-                owner: str, what: str) -> dict[str, Optional[Value]]:
-        """Check ``name = value`` pairs against ``table`` (None: any name accepted)."""
+                owner: str, what: str, sizes: dict[str, int] | None = None) -> dict[str, Optional[Value]]:
+        """Check ``name = value`` pairs against ``table`` (None: any name accepted); ``sizes``
+        names the parameters written as tuples, ``tilt = (2 deg, -1 deg)``, and how long."""
+        sizes = sizes or {}
         seen: dict[str, ast.Kwarg] = {}
         out: dict[str, Optional[Value]] = {}
         for kw in items:
@@ -465,6 +485,12 @@ class _Checker:
                            f"give each {what} once", code="duplicate")
                 continue
             seen[kw.name] = kw
+            if table is None and isinstance(kw.value, ast.Tuple):
+                for item in kw.value.items:
+                    if self._allowed(item, ramp=False, percent=False, measure=False, place=f"`{kw.name}`"):
+                        self.dim_of(item, scope)
+                out[kw.name] = None
+                continue
             if table is None:
                 if self._allowed(kw.value, ramp=False, percent=False, measure=False, place=f"`{kw.name}`"):
                     self.dim_of(kw.value, scope)
@@ -474,6 +500,17 @@ class _Checker:
                 self.error(kw, f"{owner} has no {what} `{kw.name}`",
                            _suggest(kw.name, table, f"its {what}s are {', '.join(table)}"),
                            code="unknown-name")
+                continue
+            size = sizes.get(kw.name, 1)
+            if isinstance(kw.value, ast.Tuple):
+                if size == 1 or len(kw.value.items) != size:
+                    many = f"{size} values, `{kw.name} = ({', '.join(['…'] * size)})`" if size > 1 else "one value"
+                    self.error(kw.value, f"`{kw.name}` takes {many}, got {len(kw.value.items)}",
+                               f"{table[kw.name].what}" + (" for each" if size > 1 else ""), code="argument")
+                    continue
+                for item in kw.value.items:
+                    self.expect(item, table[kw.name], scope, f"`{kw.name}`")
+                out[kw.name] = None
                 continue
             out[kw.name] = self.expect(kw.value, table[kw.name], scope, f"`{kw.name}`")
         return out
@@ -489,17 +526,20 @@ class _Checker:
                        code="unknown-name")
             table = None
             for kw in node.params:
-                self.dim_of(kw.value, scope)
+                for item in (kw.value.items if isinstance(kw.value, ast.Tuple) else (kw.value,)):
+                    self.dim_of(item, scope)
             return
         table = WORLDS[node.name] if node.path is None else None
         owner = f"world `{node.name}`" if node.path is None else "the world"
-        self._kwargs(node.params, table, scope, owner, "parameter")
+        self._kwargs(node.params, table, scope, owner, "parameter", _world_sizes(node.name))
 
     def visit_RobotStmt(self, node: ast.RobotStmt, scope) -> None:
         seen: dict[str, ast.Node] = {}
         for item in node.items:
             key = {ast.PositionLoop: "position_loop", ast.Compliance: "compliance"}.get(type(item))
-            if key is None:
+            if isinstance(item, ast.RobotChoice):
+                key = item.key
+            elif key is None:
                 key = f"limit {item.kind}" if isinstance(item, ast.Limit) else item.key
             if key in seen:
                 self.error(item, f"`{key}` is given twice in the robot block (first at line {seen[key].span.line})",
@@ -534,6 +574,32 @@ class _Checker:
                         context_hint=lambda d, dv=dv, rotation=rotation: (
                             f"`{dv.direction}` is a {'rotation' if rotation else 'translation'}: "
                             f"its compliance is in {'rad/(N*mm)' if rotation else 'mm/N'}"))
+        if node.centre is not None:
+            self._compliance_centre(node.centre, scope)
+
+    def _compliance_centre(self, node: ast.Tuple, scope) -> None:
+        if self.space != "spatial":
+            self.error(node, "a compliance `centre` is for spatial robots",
+                       f"the world `{self.world}` is planar: its compliance acts at the tool tip", code="misplaced")
+            return
+        if len(node.items) != 3:
+            self.error(node, f"`centre at` takes three lengths (x, y, z), got {len(node.items)}",
+                       "write e.g. `centre at (0 mm, 0 mm, -60 mm)`: where the wrist's centre sits "
+                       "relative to the tool tip, in tool axes", code="argument")
+            return
+        for axis, item in zip("xyz", node.items):
+            self.expect(item, LENGTH, scope, f"the {axis} of the compliance centre")
+
+    def visit_RobotChoice(self, node: ast.RobotChoice, scope) -> None:
+        choices = ROBOT_CHOICES[node.key]
+        where = self._find(node, rf"{node.key}\s+(\w+)")
+        if self.space != "spatial":
+            self.error(where, f"`{node.key}` is for spatial robots",
+                       f"the world `{self.world}` is planar; the spatial worlds are "
+                       + ", ".join(sorted(w for w in WORLDS if w.endswith('3d'))), code="misplaced")
+        elif node.value not in choices:
+            self.error(where, f"unknown {node.key} `{node.value}`",
+                       _suggest(node.value, choices, f"the choices are {', '.join(choices)}"), code="unknown-name")
 
     def visit_Setting(self, node: ast.Setting, scope) -> None:
         place = {"rate": "the control rate", "resolution": "the position resolution",
@@ -582,9 +648,29 @@ class _Checker:
     def visit_OriginWorld(self, node: ast.OriginWorld, scope) -> None:
         self.expect(node.x, LENGTH, scope, "the origin's x")
         self.expect(node.y, LENGTH, scope, "the origin's y")
+        if node.z is not None:
+            if self.space != "spatial":
+                self.error(node.z, "a planar frame origin has two coordinates, `origin at world (x, y)`",
+                           f"the world `{self.world}` is planar", code="argument")
+            else:
+                self.expect(node.z, LENGTH, scope, "the origin's z")
+        elif self.space == "spatial":
+            self.error(node, "a spatial frame origin has three coordinates, `origin at world (x, y, z)`",
+                       f"the world `{self.world}` is spatial", code="argument")
 
     def visit_Orientation(self, node: ast.Orientation, scope) -> None:
-        if node.angle is not None:
+        if isinstance(node.angle, ast.Tuple):
+            if self.space != "spatial":
+                self.error(node.angle, "a planar frame turns by one angle, `fixed to world 30 deg`",
+                           f"the world `{self.world}` is planar", code="argument")
+            elif len(node.angle.items) != 3:
+                self.error(node.angle, f"`fixed to world` takes three angles (ax, ay, az), got {len(node.angle.items)}",
+                           "fixed-axis rotations about world x, then y, then z, e.g. `(0 deg, 0 deg, 90 deg)`",
+                           code="argument")
+            else:
+                for axis, item in zip(("ax", "ay", "az"), node.angle.items):
+                    self.expect(item, ANGLE, scope, f"the orientation angle {axis}")
+        elif node.angle is not None:
             self.expect(node.angle, ANGLE, scope, "the orientation angle")
 
     def visit_Constraint(self, node, scope) -> None:
@@ -800,7 +886,11 @@ class _Checker:
                        "tracking turns the task frame: write it on a rotation, e.g. `az: track on velocity`",
                        code="tracking")
             return
-        translations = [d for d, m in modes.items() if d in TRANSLATIONS and m == track.source]
+        if self.space == "spatial":
+            self._check_spatial_tracking(track, modes)
+            translations = [True]
+        else:
+            translations = [d for d, m in modes.items() if d in TRANSLATIONS and m == track.source]
         if not translations:
             example = "x: velocity 10 mm/s" if track.source == "velocity" else "y: force 10 N"
             self.error(track, f"`track on {track.source}` needs a {track.source} direction among the translations of this move",
@@ -811,6 +901,23 @@ class _Checker:
             if "tracked" not in kinds:
                 self.error(track, f"frame `{frame.name}` is not tracked, so `{track.direction}` cannot track",
                            f"write `orientation tracked` in frame `{frame.name}`", code="tracking")
+
+    def _check_spatial_tracking(self, track: ast.TrackDir, modes: dict[str, str]) -> None:
+        """A spatial rotation tracks from the two translations perpendicular to its axis: one in
+        velocity, one in force (DESIGN.md §8); one tracking rotation per move."""
+        others = [d for d, m in modes.items() if m == "track" and d != track.direction]
+        if others and SPACES["spatial"].index(others[0]) < SPACES["spatial"].index(track.direction):
+            self.error(track, f"a move has one tracking rotation; `{others[0]}` already tracks",
+                       "the frame turns about one axis at a time: give the others `velocity 0 rad/s`",
+                       code="tracking")
+            return
+        a, b = PERPENDICULAR[track.direction]
+        kinds = {modes.get(a), modes.get(b)}
+        if kinds != {"velocity", "force"}:
+            self.error(track, f"`{track.direction}` tracks from `{a}` and `{b}`, the translations perpendicular "
+                       f"to its axis: one of them in velocity, the other in force (here `{a}` is "
+                       f"{modes.get(a, 'missing')}, `{b}` {modes.get(b, 'missing')})",
+                       f"e.g. `{a}: velocity 10 mm/s` and `{b}: force 10 N`", code="tracking")
 
     def visit_VelocityDir(self, node: ast.VelocityDir, scope) -> None:
         self.expect(node.value, setpoint_want(node.direction, "velocity"), scope, "a setpoint", ramp=True,

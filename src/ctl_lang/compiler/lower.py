@@ -29,7 +29,7 @@ from ..syntax import ast
 from ..units import (ANGLE, ANGULAR_VELOCITY, COMPLIANCE_ANGULAR, COMPLIANCE_LINEAR, DIMENSIONLESS,
                      FORCE, LENGTH, RATE, STIFFNESS_LINEAR, TIME, TORQUE, VELOCITY, Dim, describe,
                      format_quantity)
-from . import design, predict, stability
+from . import design, predict, spatial, stability
 from .plan import (PLANAR_DIRECTIONS, SPATIAL_DIRECTIONS, DirectionPlan, FeedforwardPlan, FramePlan,
                    LawPlan, MovePlan, RobotPlan, TaskPlan, UntilPlan, Warning_, WorldPlan, is_rotation)
 
@@ -39,6 +39,7 @@ __all__ = ["lower", "compile_warnings", "Lowerer", "HANDLED_BY_PARENT", "HANDLED
 HANDLED_BY_PARENT = {
     "Kwarg": "visit_WorldStmt, visit_PositionLoop, visit_Law",
     "DirValue": "visit_Compliance",
+    "Tuple": "visit_WorldStmt, visit_Compliance, visit_Orientation",
     "TaskParam": "visit_TaskStmt (bound by _bind_args)",
     "CallArg": "visit_RunStmt (bound by _bind_args)",
     "Outcome": "visit_UntilLine",
@@ -52,14 +53,18 @@ DEFAULT_ROTATIONAL_COMPLIANCE = 1e-4  # rad/(N*mm)
 DEFAULT_TRANSLATIONAL_COMPLIANCE = 0.32  # mm/N, the paper's set-up (§5.2)
 
 
-def lower(checked, overrides: dict[str, str] | None = None, task: str | None = None) -> TaskPlan:
+def lower(checked, overrides: dict[str, str] | None = None, task: str | None = None,
+          robot_model: Mapping | None = None) -> TaskPlan:
     """Lower a checked program to its TaskPlan.
 
     ``overrides`` maps param (or task argument) names to ctl source text (``"20 mm/s"``), as given
     with ``ctl compile -p``; ``task`` compiles just that task, with its defaults, as the sequence.
+    ``robot_model``: a backend's own robot (RobotPlan field names, canonical units: ``omega``,
+    ``zeta``, ``compliance`` {dir: value}, ``rate``, ``limits``, ...) replacing the paper's
+    defaults; what the program's `robot` block writes still wins (docs/backends.md).
     Raises :class:`CtlSemanticError` (all problems at once) for unstable designs and bad values.
     """
-    return Lowerer(checked, overrides or {}, task).run()
+    return Lowerer(checked, overrides or {}, task, robot_model).run()
 
 
 def compile_warnings(checked) -> list[Diagnostic]:
@@ -95,8 +100,10 @@ class _Abort(Exception):
 class Lowerer:
     """The lowering pass over one program (visitor dispatch by node class)."""
 
-    def __init__(self, checked, overrides: Mapping[str, str], task: Optional[str]):
+    def __init__(self, checked, overrides: Mapping[str, str], task: Optional[str],
+                 robot_model: Optional[Mapping] = None):
         self.checked = checked
+        self._robot_model = dict(robot_model or {})
         self.path = getattr(checked, "path", "<input>")
         self.text = getattr(checked, "text", "")
         self.overrides = dict(overrides)
@@ -128,6 +135,7 @@ class Lowerer:
         try:
             self.space = getattr(self.checked, "space", None) or _space_of(program)
             self.robot.compliance = _default_compliance(self.space)
+            self._apply_robot_model()
             self._parsed_overrides = self._parse_overrides()
             self.visit(program)
             sequence, tasks = self._lower_tasks()
@@ -261,8 +269,11 @@ class Lowerer:
 
     def visit_WorldStmt(self, node: ast.WorldStmt):
         params = {}
-        for kw in node.params:  # Kwarg: handled here
-            params[kw.name] = float(self._eval(kw.value, self.params).magnitude)
+        for kw in node.params:  # Kwarg: handled here; a Tuple value becomes a tuple of numbers
+            if isinstance(kw.value, ast.Tuple):
+                params[kw.name] = tuple(float(self._eval(v, self.params).magnitude) for v in kw.value.items)
+            else:
+                params[kw.name] = float(self._eval(kw.value, self.params).magnitude)
         self.world = WorldPlan(name=node.name, path=node.path, params=params, space=self.space)
         if node.path is not None and not self._world_file_exists(node.path):
             self._error(node, f"no such world file: {node.path}",
@@ -298,6 +309,12 @@ class Lowerer:
             self._translation_compliance = self._compliance_value(node.value, "x")
         for dv in node.per_direction:  # DirValue: handled here
             self._per_direction_compliance[dv.direction] = self._compliance_value(dv.value, dv.direction)
+        if node.centre is not None:  # Tuple: handled here
+            self.robot.compliance_centre = tuple(
+                self._number(v, self.params, (LENGTH,), "the compliance centre") for v in node.centre.items)
+
+    def visit_RobotChoice(self, node: ast.RobotChoice):
+        setattr(self.robot, node.key, node.value)  # arm | servo, names checked by the checker
 
     def _compliance_value(self, node: ast.Node, direction: str) -> float:
         value = self._eval(node, self.params)
@@ -329,8 +346,19 @@ class Lowerer:
         key = "angular_velocity" if value.dim == ANGULAR_VELOCITY else node.kind
         self.robot.limits[key] = float(value.magnitude)
 
+    def _apply_robot_model(self):
+        """Start from the backend's robot model (when it gives one) instead of the defaults."""
+        model = self._robot_model
+        for key in ("omega", "zeta", "rate", "resolution", "noise", "delay"):
+            if model.get(key) is not None:
+                setattr(self.robot, key, type(getattr(self.robot, key))(model[key]))
+        self.robot.compliance.update({d: float(c) for d, c in (model.get("compliance") or {}).items()
+                                      if d in self.robot.compliance})
+        self.robot.limits.update({k: float(v) for k, v in (model.get("limits") or {}).items()
+                                  if v is not None})
+
     def _finish_robot(self):
-        compliance = _default_compliance(self.space)
+        compliance = dict(self.robot.compliance)  # the defaults, or the backend's robot model
         if self._translation_compliance is not None:
             for d in compliance:
                 if not is_rotation(d):
@@ -356,14 +384,24 @@ class Lowerer:
     def visit_OriginWorld(self, node: ast.OriginWorld, frame: _FrameDef, scope: _Scope):
         x = self._number(node.x, scope.values, (LENGTH,), "the x of the frame origin")
         y = self._number(node.y, scope.values, (LENGTH,), "the y of the frame origin")
-        frame.plan.origin, frame.plan.origin_point = "world", (x, y)
+        point = (x, y)
+        if node.z is not None:
+            point += (self._number(node.z, scope.values, (LENGTH,), "the z of the frame origin"),)
+        elif self.space == "spatial":
+            point += (0.0,)
+        frame.plan.origin, frame.plan.origin_point = "world", point
 
     def visit_Orientation(self, node: ast.Orientation, frame: _FrameDef, scope: _Scope):
         frame.plan.orientation = node.kind
         frame.plan.angle = None
-        if node.angle is not None:
+        if isinstance(node.angle, ast.Tuple):  # Tuple: handled here
+            frame.plan.angle = tuple(self._number(a, scope.values, (ANGLE, DIMENSIONLESS), "the orientation angle")
+                                     for a in node.angle.items)
+        elif node.angle is not None:
             frame.plan.angle = self._number(node.angle, scope.values, (ANGLE, DIMENSIONLESS),
                                             "the orientation angle")
+            if self.space == "spatial":  # one angle in space: about z
+                frame.plan.angle = (0.0, 0.0, frame.plan.angle)
 
     def visit_Constraint(self, node: ast.Constraint, owner, scope: _Scope):
         if node.subject not in owner.constraints:
@@ -511,6 +549,10 @@ class Lowerer:
         constraints = list(frame.constraints)
         holder = _FrameDef(move.frame, constraints, move.feedforward)
         written: dict[str, ast.Node] = {}
+        self._move_compliance = None
+        if self.space == "spatial":
+            move.compliance_matrix = self._task_compliance(move.frame)
+            self._move_compliance = {d: move.compliance_matrix[i][i] for i, d in enumerate(SPATIAL_DIRECTIONS)}
         for item in node.items:
             if isinstance(item, (ast.VelocityDir, ast.ForceDir, ast.TrackDir)):
                 plan = self.visit(item, scope)
@@ -524,7 +566,22 @@ class Lowerer:
         move.constraints = tuple(constraints)
         move.until = self.visit(node.until, scope) if node.until is not None else []
         self._analyse_move(node, move, written)
+        if move.compliance_matrix is not None:
+            self._coupling_warnings(move, written)
+        self._move_compliance = None
         return move
+
+    def _coupling_warnings(self, move: MovePlan, written: dict[str, ast.Node]) -> None:
+        """A force direction coupled to a velocity direction through the compliance: the
+        decoupling (C_FF) cannot remove it (compiler/spatial.py)."""
+        modes = {d: p.mode for d, p in move.directions.items()}
+        for v, f, rho in spatial.couplings(move.compliance_matrix, modes):
+            move.warnings.append(self._warning(
+                written.get(f, ast.Node()), f"`{f}` (force) is coupled to `{v}` (velocity) through the compliance "
+                f"(correlation {rho:+.2f}): a change of the `{f}` force also deflects the tool along `{v}`, "
+                f"which the decoupling cannot remove",
+                "move the compliance centre towards the task frame's origin, or control "
+                f"`{v}` in force as well"))
 
     def _setpoint(self, node: ast.Node, scope: _Scope, dims, what: str):
         """(value at t = 0, resolved node if time-varying, steady value) of a setpoint."""
@@ -547,7 +604,21 @@ class Lowerer:
             self._expr_error(exc, scope.values)
         return float(at_start), resolved, float(steady)
 
+    _move_compliance: Optional[dict[str, float]] = None
+
+    def _task_compliance(self, frame: FramePlan) -> list[list[float]]:
+        """The 6x6 compliance the task frame sees at the move's start (the tool in its start
+        pose, axes = world axes): the diagonal designs each direction; the runtime recomputes
+        the whole matrix every tick as the frame turns (compiler/spatial.py)."""
+        rotation = None
+        if frame.orientation == "world" and frame.angle is not None:
+            rotation = spatial.rotation_xyz(*frame.angle)
+        origin = frame.origin_point if frame.origin == "world" else None
+        return spatial.task_compliance(self.robot.compliance, self.robot.compliance_centre, rotation, origin)
+
     def _compliance(self, direction: str) -> float:
+        if self._move_compliance is not None:
+            return self._move_compliance[direction]
         if direction in self.robot.compliance:
             return self.robot.compliance[direction]
         return DEFAULT_ROTATIONAL_COMPLIANCE if is_rotation(direction) else DEFAULT_TRANSLATIONAL_COMPLIANCE

@@ -133,14 +133,15 @@ class FramePlan:
 
     name: str
     origin: str = "tool"  # tool | world
-    origin_point: Optional[tuple[float, float]] = None  # mm, world coordinates
+    origin_point: Optional[tuple[float, ...]] = None  # mm, world coordinates: (x, y) or (x, y, z)
     orientation: str = "tracked"  # tracked | tool | world
-    angle: Optional[float] = None  # rad, for `fixed to world ANGLE`
+    angle: Optional[float | tuple[float, float, float]] = None  # rad, `fixed to world ANGLE`; spatial: (ax, ay, az)
 
     def to_json(self) -> dict:
         return {"name": self.name, "origin": self.origin,
                 "origin_point": list(self.origin_point) if self.origin_point else None,
-                "orientation": self.orientation, "angle": self.angle}
+                "orientation": self.orientation,
+                "angle": list(self.angle) if isinstance(self.angle, tuple) else self.angle}
 
 
 @dataclass
@@ -190,6 +191,9 @@ class MovePlan:
     feedforward: list[FeedforwardPlan] = field(default_factory=list)
     warnings: list[Warning_] = field(default_factory=list)
     predictions: dict[str, Any] = field(default_factory=dict)
+    # spatial moves: the 6x6 compliance in the task frame at the move's start (rows and columns
+    # x y z ax ay az; mm/N, rad/(N*mm), 1/N), whose force block decouples the laws (§8)
+    compliance_matrix: Optional[list[list[float]]] = None
 
     def to_json(self) -> dict:
         out = {"line": self.line, "col": self.col, "frame": self.frame.to_json(),
@@ -200,6 +204,8 @@ class MovePlan:
                "warnings": [w.to_json() for w in self.warnings]}
         if self.predictions:
             out["predictions"] = self.predictions
+        if self.compliance_matrix is not None:
+            out["compliance_matrix"] = [list(row) for row in self.compliance_matrix]
         return out
 
 

@@ -17,7 +17,7 @@ __all__ = [
     "Compare", "BoolOp", "Not",
     "Kwarg", "DirValue",
     "WorldStmt", "RobotStmt", "PositionLoop", "Compliance", "Setting", "Limit",
-    "ParamStmt", "FrameStmt", "OriginTool", "OriginWorld", "Orientation", "Constraint",
+    "Tuple", "RobotChoice", "ParamStmt", "FrameStmt", "OriginTool", "OriginWorld", "Orientation", "Constraint",
     "Feedforward", "TaskStmt", "TaskParam", "RunStmt", "CallArg",
     "MoveStmt", "VelocityDir", "ForceDir", "TrackDir", "Law",
     "Until", "UntilLine", "Outcome", "Program",
@@ -114,6 +114,21 @@ class Call(Node):
 Expr = Union[Quantity, Name, Measure, BinOp, Neg, Call]
 
 
+def _optional():
+    """A field that spatial programs use and planar ones leave out: dumps show it only when set
+    (so the syntax tree of a planar program reads as it always has)."""
+    return field(default=None, metadata={"optional": True})
+
+
+@dataclass(frozen=True)
+class Tuple(Node):
+    """``(a, b, …)``: a world parameter of several components, the three angles of
+    ``fixed to world (ax, ay, az)``, the point of ``centre at (x, y, z)``."""
+
+    items: tuple[Expr, ...]
+    span: Span = _span()
+
+
 # ---- conditions ----------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -189,10 +204,12 @@ class PositionLoop(Node):
 
 @dataclass(frozen=True)
 class Compliance(Node):
-    """``compliance VALUE`` (all translations) or ``compliance { dir: value … }``."""
+    """``compliance VALUE`` (all translations) or ``compliance { dir: value … [centre at (x, y, z)] }``
+    (``centre``: where the compliant wrist's centre sits relative to the tool tip, tool axes)."""
 
     value: Optional[Expr]
     per_direction: tuple[DirValue, ...]
+    centre: Optional[Tuple] = _optional()
     span: Span = _span()
 
 
@@ -214,7 +231,16 @@ class Limit(Node):
     span: Span = _span()
 
 
-RobotItem = Union[PositionLoop, Compliance, Setting, Limit]
+@dataclass(frozen=True)
+class RobotChoice(Node):
+    """``arm NAME`` (point | ur5e) or ``servo NAME`` (computed_torque | independent)."""
+
+    key: str
+    value: str
+    span: Span = _span()
+
+
+RobotItem = Union[PositionLoop, Compliance, Setting, Limit, RobotChoice]
 
 
 @dataclass(frozen=True)
@@ -243,10 +269,11 @@ class OriginTool(Node):
 
 @dataclass(frozen=True)
 class OriginWorld(Node):
-    """``origin at world (x, y)``: the origin is a fixed point of the world."""
+    """``origin at world (x, y)`` or ``(x, y, z)``: the origin is a fixed point of the world."""
 
     x: Expr
     y: Expr
+    z: Optional[Expr] = _optional()
     span: Span = _span()
 
 

@@ -34,7 +34,8 @@ def _scalar(value) -> str:
 
 
 def _fields(node: ast.Node):
-    return [f for f in fields(node) if f.compare]
+    return [f for f in fields(node) if f.compare
+            and not (f.metadata.get("optional") and getattr(node, f.name) is None)]
 
 
 def dump_text(node: ast.Node) -> str:

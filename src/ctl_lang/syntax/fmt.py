@@ -96,12 +96,16 @@ def _robot_item(item) -> str:
     if isinstance(item, ast.Compliance):
         if item.value is not None:
             return f"compliance {expr_text(item.value)}"
-        inner = ", ".join(f"{d.direction}: {expr_text(d.value)}" for d in item.per_direction)
-        return f"compliance {{ {inner} }}"
+        parts = [f"{d.direction}: {expr_text(d.value)}" for d in item.per_direction]
+        if item.centre is not None:
+            parts.append(f"centre at {expr_text(item.centre)}")
+        return f"compliance {{ {', '.join(parts)} }}"
     if isinstance(item, ast.Setting):
         return f"{item.key} {expr_text(item.value)}"
     if isinstance(item, ast.Limit):
         return f"limit {item.kind} {expr_text(item.value)}"
+    if isinstance(item, ast.RobotChoice):
+        return f"{item.key} {item.value}"
     raise TypeError(f"not a robot item: {type(item).__name__}")
 
 
@@ -118,7 +122,8 @@ def _frame_item(item) -> str:
     if isinstance(item, ast.OriginTool):
         return "origin at tool"
     if isinstance(item, ast.OriginWorld):
-        return f"origin at world ({expr_text(item.x)}, {expr_text(item.y)})"
+        point = [item.x, item.y] + ([item.z] if item.z is not None else [])
+        return f"origin at world ({', '.join(expr_text(c) for c in point)})"
     if isinstance(item, ast.Orientation):
         if item.kind == "tracked":
             return "orientation tracked"

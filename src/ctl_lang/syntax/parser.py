@@ -91,9 +91,20 @@ class _ToAst:
         return ast.PositionLoop(tuple(items), span)
 
     def compliance(self, span, items):
-        if len(items) == 1 and not isinstance(items[0], ast.DirValue):
-            return ast.Compliance(items[0], (), span)
-        return ast.Compliance(None, tuple(items), span)
+        if len(items) == 1 and not isinstance(items[0], (ast.DirValue, _Centre)):
+            return ast.Compliance(items[0], (), None, span)
+        centres = [i.point for i in items if isinstance(i, _Centre)]
+        return ast.Compliance(None, tuple(i for i in items if isinstance(i, ast.DirValue)),
+                              centres[0] if centres else None, span)
+
+    def centre(self, span, items):
+        return _Centre(items[0])
+
+    def tuple(self, span, items):
+        return ast.Tuple(tuple(items), span)
+
+    def robot_choice(self, span, items):
+        return ast.RobotChoice(str(items[0]), str(items[1]), span)
 
     def dir_value(self, span, items):
         return ast.DirValue(str(items[0]), items[1], span)
@@ -107,7 +118,7 @@ class _ToAst:
     def _keyword(self, span, items):
         return _Word(items[0], span)
 
-    setting_key = limit_kind = subject = track_source = compare_op = measure_kind = _keyword
+    setting_key = robot_choice_key = limit_kind = subject = track_source = compare_op = measure_kind = _keyword
 
     def param_stmt(self, span, items):
         return ast.ParamStmt(str(items[0]), items[1], span)
@@ -119,7 +130,7 @@ class _ToAst:
         return ast.OriginTool(span)
 
     def origin_world(self, span, items):
-        return ast.OriginWorld(items[0], items[1], span)
+        return ast.OriginWorld(items[0], items[1], items[2] if len(items) > 2 else None, span)
 
     def orientation_tracked(self, span, items):
         return ast.Orientation("tracked", None, span)
@@ -282,6 +293,15 @@ class _Word(str):
         return self
 
 
+class _Centre:
+    """``centre at (x, y, z)`` inside a compliance block, until the block takes it."""
+
+    __slots__ = ("point",)
+
+    def __init__(self, point):
+        self.point = point
+
+
 class _Seq(tuple):
     """A bracketed list of children (arguments, params) that remembers its span."""
 
@@ -300,7 +320,7 @@ class _TooDeep(Exception):
     def __init__(self, span):
         self.span = span
 # Rules whose value is the keyword itself (`!rule` in the grammar): they get their tokens.
-_KEYWORD_RULES = frozenset({"setting_key", "limit_kind", "subject", "track_source", "compare_op",
+_KEYWORD_RULES = frozenset({"setting_key", "robot_choice_key", "limit_kind", "subject", "track_source", "compare_op",
                             "measure_kind", "global_measure"})
 
 

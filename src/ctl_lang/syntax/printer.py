@@ -40,6 +40,8 @@ def expr_text(e: ast.Node, parent: int = 0, right: bool = False) -> str:
         return text
     if isinstance(e, ast.Call):
         return f"{e.func}({', '.join(expr_text(a) for a in e.args)})"
+    if isinstance(e, ast.Tuple):
+        return f"({', '.join(expr_text(a) for a in e.items)})"
     raise TypeError(f"not an expression: {type(e).__name__}")
 
 
