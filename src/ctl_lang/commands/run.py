@@ -98,17 +98,22 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name="pymu
     text = read_program(path)
     program = parse(text, path)
     checked = check(program, text, path)
-    plan = lower(checked, overrides or {}, task=task)
+    try:  # before lowering: a backend may give its robot model, which the design then uses
+        backend = _backend(backend_name, os.path.dirname(os.path.abspath(path)))
+    except BackendError as exc:
+        raise CtlRuntimeError(Diagnostic(str(exc), file=path,
+                                         hint="the default backend is `pymunk`")) from None
+    model = _robot_model(backend)
+    plan = lower(checked, overrides or {}, task=task, robot_model=model)
+    plan.backend_label = _backend_label(backend_name, backend, model)
     warnings = list(getattr(checked, "warnings", []))
     if warnings:
         print(render(warnings, text), file=sys.stderr)
     for w in plan.warnings:
         print(f"{path}:{w.line}:{w.col}: warning: {w.message}", file=sys.stderr)
-    try:
-        backend = _backend(backend_name)
-    except BackendError as exc:
-        raise CtlRuntimeError(Diagnostic(str(exc), file=path,
-                                         hint="the default backend is `pymunk`")) from None
+    # An .mcap trace is written from the in-memory trace once the run has ended (also after a
+    # safe stop); any other name is streamed as CSV during the run.
+    mcap_path = trace_path if trace_path and trace_path.lower().endswith(".mcap") else None
     bar = None
     if progress:
         from ..runtime.progress import ProgressLine, time_horizon
@@ -116,7 +121,10 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name="pymu
         bar.start(len(plan.sequence), time_horizon(plan))
     try:
         result = execute(plan, backend, seed=seed, base_dir=os.path.dirname(os.path.abspath(path)),
-                         trace_path=trace_path, progress=bar, max_time=max_time, watchdog=watchdog)
+                         trace_path=None if mcap_path else trace_path, progress=bar,
+                         max_time=max_time, watchdog=watchdog)
+        if mcap_path:
+            _write_mcap(result, plan, mcap_path, backend_name, seed)
     except BackendError as exc:
         raise CtlRuntimeError(Diagnostic(str(exc), file=path)) from None
     finally:
@@ -129,9 +137,22 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name="pymu
     return result, plan
 
 
-def _backend(name: str):
+def _write_mcap(result, plan, path: str, backend_name: str, seed: int) -> None:
+    """The run's trace as MCAP (runtime/mcap_trace.py); the result then names that file."""
+    from .. import __version__
+    from ..runtime.mcap_trace import write_mcap
+
+    world = plan.world.name or plan.world.path or "-"
+    write_mcap(result.trace, path, result,
+               {"program": plan.source, "world": world, "backend": backend_name,
+                "seed": seed, "ctl_lang": __version__, "outcome": result.outcome})
+    result.trace.path = path
+
+
+def _backend(name: str, program_dir: str | None = None):
     """A backend by entry-point name, or by ``module:factory`` (a backend not installed as a
-    package, e.g. a test double or a robot driver under development)."""
+    package, e.g. a test double or a robot driver under development). ``module`` is looked up
+    in the program's folder first, then on the usual import path."""
     from ..backends.base import BackendError, load_backend
 
     if ":" not in name:
@@ -139,11 +160,44 @@ def _backend(name: str):
     import importlib
 
     module_name, _, attr = name.partition(":")
+    if not module_name or not attr:
+        raise BackendError(f"bad backend `{name}`: write an installed name, or module:factory")
+    added = program_dir is not None and program_dir not in sys.path
+    if added:
+        sys.path.insert(0, program_dir)
     try:
-        factory = getattr(importlib.import_module(module_name), attr)
-    except (ImportError, AttributeError) as exc:
-        raise BackendError(f"cannot load backend `{name}`: {exc}") from None
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        where = f" (looked in {program_dir} and on the import path)" if program_dir else ""
+        raise BackendError(f"cannot load backend `{name}`: no module `{module_name}`{where}: "
+                           f"{exc}") from None
+    finally:
+        if added:
+            sys.path.remove(program_dir)
+    factory = getattr(module, attr, None)
+    if not callable(factory):
+        raise BackendError(f"cannot load backend `{name}`: module `{module_name}` "
+                           f"({getattr(module, '__file__', '?')}) has no factory `{attr}`")
     return factory()
+
+
+def _robot_model(backend) -> dict | None:
+    """The backend's own robot model (``robot_model()`` or a ``robot_model`` dict), or None."""
+    model = getattr(backend, "robot_model", None)
+    if callable(model):
+        model = model()
+    return dict(model) if model else None
+
+
+def _backend_label(name: str, backend, model) -> str | None:
+    """What the run's header says about a backend other than the default simulator."""
+    if name == "pymunk" and not model:
+        return None
+    world = getattr(backend, "world_name", None)
+    label = f"backend {name}" + (f" ({world})" if world else "")
+    if model:
+        label += ", robot model from the backend"
+    return label
 
 
 # ---- the readable table -------------------------------------------------------------------
@@ -169,8 +223,9 @@ def format_result(result, plan, path: str) -> str:
                      _num(f["fx"]), _num(f["fy"]), _num(f["mz"], 1), _num(f["x"]), _num(f["y"]),
                      _num(az)))
     world = plan.world.name or plan.world.path or "-"
-    lines = [f"{path}: world {world}, {len(plan.sequence)} move{'s' if len(plan.sequence) != 1 else ''} "
-             f"in the sequence"]
+    backend = getattr(plan, "backend_label", None)  # set by run_file for a non-default backend
+    lines = [f"{path}: world {world}{', ' + backend if backend else ''}, {len(plan.sequence)} "
+             f"move{'s' if len(plan.sequence) != 1 else ''} in the sequence"]
     if rows:
         widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
         right = {0, 2, 5, 6, 7, 8, 9, 10, 11, 12}
