@@ -34,8 +34,9 @@ from __future__ import annotations
 
 import difflib
 import re
+from collections import ChainMap
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, NamedTuple, Optional
+from typing import Callable, Iterable, Mapping, MutableMapping, NamedTuple, Optional
 
 from . import units as U
 from .errors import CtlSemanticError, CtlUnitError, Diagnostic
@@ -64,6 +65,8 @@ class Want(NamedTuple):
     positive: bool = False  # value must be > 0
     nonnegative: bool = False  # value must be >= 0
     percent: bool = False  # a value in % (only `speed`)
+    low: Optional[float] = None  # sane range, canonical units (mm, N, s, rad), inclusive
+    high: Optional[float] = None
 
 
 FORCE = Want((U.FORCE,), "a force in N", "N")
@@ -87,21 +90,29 @@ LAWS: dict[str, dict[str, Want]] = {
 }
 TRACKING_LAWS = ("I", "PI")
 
-# Robot settings: what each expects.
+# Robot settings: what each expects, and the sane range of each physical quantity (canonical
+# units). Outside it the control design divides by nearly nothing or overflows, and the physics
+# engine aborts the process (a compliance of 1e-320 mm/N gives an infinite spring mass ratio);
+# the ranges are wide enough for any real robot and are named in the message.
 ROBOT: dict[str, Want] = {
     "omega": Want((U.ANGULAR_VELOCITY, U.RATE), "an angular frequency in rad/s or 1/s", "rad/s",
-                  positive=True),
-    "zeta": PLAIN._replace(positive=True),
-    "rate": Want((U.RATE,), "a rate in Hz", "Hz", positive=True),
-    "resolution": LENGTH._replace(nonnegative=True),
-    "noise": FORCE._replace(nonnegative=True),
-    "limit force": FORCE._replace(positive=True),
-    "limit torque": TORQUE._replace(positive=True),
-    "limit velocity": VELOCITY._replace(positive=True),
-    "compliance": Want((U.COMPLIANCE_LINEAR,), "a compliance in mm/N", "mm/N", positive=True),
+                  positive=True, low=0.01, high=1000.0),
+    "zeta": PLAIN._replace(positive=True, low=0.01, high=100.0),
+    "rate": Want((U.RATE,), "a rate in Hz", "Hz", positive=True, low=0.1, high=10000.0),
+    "resolution": LENGTH._replace(nonnegative=True, high=100.0),
+    "noise": FORCE._replace(nonnegative=True, high=10000.0),
+    "limit force": FORCE._replace(positive=True, low=1e-3, high=1e6),
+    "limit torque": TORQUE._replace(positive=True, low=1e-3, high=1e9),
+    "limit velocity": VELOCITY._replace(positive=True, low=1e-3, high=1e5),
+    "compliance": Want((U.COMPLIANCE_LINEAR,), "a compliance in mm/N", "mm/N", positive=True,
+                       low=1e-6, high=100.0),
     "compliance rotation": Want((U.COMPLIANCE_ANGULAR,), "a rotational compliance in rad/(N*mm)",
-                                "rad/(N*mm)", positive=True),
+                                "rad/(N*mm)", positive=True, low=1e-10, high=1.0),
 }
+
+#: Measurements a name would hide: `param time = 5 s` could never be read (`time` is the
+#: measurement wherever a value is written), so such a name is an error.
+MEASUREMENT_NAMES = ("time", "distance")
 
 # `arm NAME` and `servo NAME` of a spatial robot (DESIGN.md §8)
 ROBOT_CHOICES: dict[str, tuple[str, ...]] = {"arm": ("point", "ur5e"),
@@ -297,8 +308,10 @@ class _Checker:
             raise TypeError(f"the checker has no rule for {type(node).__name__}")
         method(node, scope)
 
-    def _global_scope(self) -> dict[str, _Sym]:
-        return dict(self.params)
+    def _global_scope(self) -> Mapping[str, _Sym]:
+        # read-only view, no copy: a copy per statement made `ctl check` quadratic in the
+        # number of params (47k params took 17 s)
+        return self.params
 
     def _collect(self, statements) -> None:
         """Definitions first, so frames and tasks may be used before they are written."""
@@ -363,6 +376,8 @@ class _Checker:
         dim = self.dim_of(expr, scope)
         if dim is None:
             return None
+        if ramp:
+            self._ramp_durations(expr, scope)
         if dim not in want.dims or (want.percent and not _is_percent(expr, scope)):
             self._mismatch(expr, want, dim, context_hint, place)
             return None
@@ -370,6 +385,16 @@ class _Checker:
         if value is not None:
             self._range(expr, want, value, place)
         return value
+
+    def _ramp_durations(self, expr: ast.Node, scope) -> None:
+        """A `ramp` must last a positive time (a negative one used to act as a step)."""
+        for node in ast.walk(expr):
+            if isinstance(node, ast.Call) and node.func == "ramp" and len(node.args) == 3:
+                length = _quiet_value(node.args[2], scope)
+                if length is not None and not length > 0:
+                    self.error(node.args[2], f"the duration of `ramp` must be positive, got "
+                               f"{self.source(node.args[2])}",
+                               "a step needs no ramp: write the final value itself", code="range")
 
     def source(self, node: ast.Node) -> str:
         """The text of ``node`` as the user wrote it (printed from the tree if unknown)."""
@@ -471,6 +496,13 @@ class _Checker:
             self.error(expr, f"{place} must be positive, got {shown}", code="range")
         elif want.nonnegative and m < 0:
             self.error(expr, f"{place} cannot be negative, got {shown}", code="range")
+        elif (want.low is not None and m < want.low) or (want.high is not None and m > want.high):
+            low = 0.0 if want.low is None else want.low
+            unit = want.unit or ""
+            self.error(expr, f"{place} must be between {low:g} and {want.high:g} {unit}".rstrip()
+                       + f", got {shown}",
+                       "values outside this range are not physical for a robot and make the "
+                       "control design or the simulation meaningless", code="range")
 
     def _kwargs(self, items: tuple[ast.Kwarg, ...], table: dict[str, Want] | None, scope,
                 owner: str, what: str, sizes: dict[str, int] | None = None) -> dict[str, Optional[Value]]:
@@ -620,15 +652,24 @@ class _Checker:
                        f"param `{node.name}` is already defined at line {self.params[node.name].line}",
                        "a param is defined once; give this one another name", code="duplicate")
             return
+        if node.name in MEASUREMENT_NAMES:
+            self._shadows_measurement(node, "param", rf"param\s+(\w+)")
         dim = value = None
         # a param may hold a percentage, for the `speed` of a law (`param gain = 71 %`)
         if self._allowed(node.value, ramp=False, percent=True, measure=False, place=f"param `{node.name}`"):
-            dim = self.dim_of(node.value, dict(self.params))
+            dim = self.dim_of(node.value, self.params)
             if dim is not None:
                 value = self._value(node.value, self.params)
         self.params[node.name] = _Sym(dim, value, node.span.line, "param")
         if value is not None:
             self.param_values[node.name] = value
+
+    def _shadows_measurement(self, node: ast.Node, kind: str, pattern: str | None) -> None:
+        name = node.name
+        where = self._find(node, pattern) if pattern else node
+        self.error(where, f"a {kind} cannot be named `{name}`: `{name}` is a measurement",
+                   f"`{name}` always reads the measurement, so this {kind} could never be used; "
+                   f"give it another name", code="duplicate")
 
     def visit_FrameStmt(self, node: ast.FrameStmt, scope) -> None:
         seen: dict[str, ast.Node] = {}
@@ -684,9 +725,12 @@ class _Checker:
                     context_hint=lambda d: self._rotation_hint(node.direction, "velocity", d))
 
     def visit_TaskStmt(self, node: ast.TaskStmt, scope) -> None:
-        inner = dict(self.params)  # task arguments shadow params of the same name
+        # task arguments shadow params of the same name (a layer over the params, not a copy)
+        inner: MutableMapping[str, _Sym] = ChainMap({}, self.params)
         seen: dict[str, ast.TaskParam] = {}
         for p in node.params:
+            if p.name in MEASUREMENT_NAMES:
+                self._shadows_measurement(p, "task parameter", None)
             if p.name in seen:
                 self.error(p, f"task `{node.name}` has two parameters named `{p.name}`",
                            "give each parameter of a task its own name", code="duplicate")

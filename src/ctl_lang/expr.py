@@ -13,6 +13,13 @@ Neg, Call). This module gives three views of it:
 
 Functions: ``min max abs sin cos ramp``; ``ramp(a, b, T)`` goes linearly from a to b over the
 first T seconds of the move, then stays at b.
+
+Arithmetic is safe in all three views: a literal too large for a float (``1e309``), a division
+by zero, an overflow to infinity, a NaN (``1e999 N - 1e999 N``) or a function outside its domain
+(``sin(inf)``) never escapes as a Python exception. At check time :func:`evaluate` raises a
+:class:`DimensionError` for the offending node; in the tick loop a compiled expression raises
+:class:`UndefinedValue` (a DimensionError too), which the executor turns into a safe stop that
+names the line.
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ from typing import Callable, Mapping, NamedTuple
 from .syntax import ast
 from .units import ANGLE, DIMENSIONLESS, TIME, Dim, UnknownUnit, canonical_unit, describe, unit_info
 
-__all__ = ["Value", "DimensionError", "FUNCTIONS", "infer", "resolve", "evaluate", "is_constant",
+__all__ = ["Value", "DimensionError", "UndefinedValue", "FUNCTIONS", "infer", "resolve", "evaluate", "is_constant",
            "compile_expr", "quantity_of"]
 
 FUNCTIONS = {"min": (2, None), "max": (2, None), "abs": (1, 1), "sin": (1, 1), "cos": (1, 1),
@@ -46,14 +53,52 @@ class DimensionError(Exception):
         self.message, self.node, self.hint = message, node, hint
 
 
+class UndefinedValue(DimensionError):
+    """An expression without a finite value: division by zero, overflow, NaN, a domain error.
+
+    ``line`` is the source line of the expression (0 when unknown).
+    """
+
+    @property
+    def line(self) -> int:
+        span = getattr(self.node, "span", None)
+        return getattr(span, "line", 0) or 0
+
+
+def _finite(x: float) -> bool:
+    return x - x == 0.0  # false for inf and nan; cheaper than math.isfinite in the tick loop
+
+
+def _checked(magnitude: float, node: ast.Node, what: str) -> float:
+    """``magnitude`` when finite, else a :class:`DimensionError` saying what went wrong."""
+    if _finite(magnitude):
+        return magnitude
+    raise UndefinedValue(f"{what} has no finite value ({_nonfinite_word(magnitude)})", node,
+                         "keep values within about ±1e300 in canonical units; "
+                         "a division by a value that can be zero is undefined")
+
+
+def _nonfinite_word(x: float) -> str:
+    return "not a number" if x != x else "infinite"
+
+
 def quantity_of(node: ast.Quantity) -> Value:
-    """The canonical value of a literal."""
+    """The canonical value of a literal (finite: ``1e309`` is an error, not infinity)."""
     try:
         info = unit_info(node.unit)
     except UnknownUnit:
         raise DimensionError(f"unknown unit `{node.unit}`", node,
                              "units are built from mm, m, N, s, Hz, rad, deg, % with * and /") from None
-    return Value(node.value * info.factor, info.dim, info.percent)
+    if not _finite(node.value):
+        raise UndefinedValue(f"the number `{_short(node.text)}` is too large", node,
+                             "a number must be finite (at most about 1.8e308)")
+    return Value(_checked(node.value * info.factor, node, f"`{_short(node.text)}`"), info.dim,
+                 info.percent)
+
+
+def _short(text, limit: int = 40) -> str:
+    text = str(text)
+    return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
 MeasureDims = Callable[[ast.Measure], Dim]
@@ -140,7 +185,16 @@ def is_constant(expr: ast.Node) -> bool:
 
 
 def evaluate(expr: ast.Node, values: Mapping[str, Value]) -> Value:
-    """The value of a constant expression, names looked up in ``values``."""
+    """The value of a constant expression, names looked up in ``values``.
+
+    Always finite: a non-finite intermediate result raises :class:`UndefinedValue` on its node.
+    """
+    value = _evaluate(expr, values)
+    _checked(value.magnitude, expr, "this expression")
+    return value
+
+
+def _evaluate(expr: ast.Node, values: Mapping[str, Value]) -> Value:
     if isinstance(expr, ast.Quantity):
         return quantity_of(expr)
     if isinstance(expr, ast.Name):
@@ -148,21 +202,23 @@ def evaluate(expr: ast.Node, values: Mapping[str, Value]) -> Value:
             raise DimensionError(f"unknown name `{expr.id}`", expr)
         return values[expr.id]
     if isinstance(expr, ast.Neg):
-        v = evaluate(expr.operand, values)
+        v = _evaluate(expr.operand, values)
         return Value(-v.magnitude, v.dim, v.percent)
     if isinstance(expr, ast.BinOp):
-        a, b = evaluate(expr.left, values), evaluate(expr.right, values)
-        if expr.op == "+":
-            return Value(a.magnitude + b.magnitude, a.dim if a.dim != DIMENSIONLESS else b.dim, a.percent or b.percent)
-        if expr.op == "-":
-            return Value(a.magnitude - b.magnitude, a.dim if a.dim != DIMENSIONLESS else b.dim, a.percent or b.percent)
-        if expr.op == "*":
-            return Value(a.magnitude * b.magnitude, a.dim * b.dim, a.percent or b.percent)
-        if b.magnitude == 0:
-            raise DimensionError("division by zero", expr)
-        return Value(a.magnitude / b.magnitude, a.dim / b.dim, a.percent or b.percent)
+        a, b = _evaluate(expr.left, values), _evaluate(expr.right, values)
+        percent = a.percent or b.percent
+        if expr.op in "+-":
+            m = a.magnitude + b.magnitude if expr.op == "+" else a.magnitude - b.magnitude
+            dim = a.dim if a.dim != DIMENSIONLESS else b.dim
+        elif expr.op == "*":
+            m, dim = a.magnitude * b.magnitude, a.dim * b.dim
+        else:
+            if b.magnitude == 0:
+                raise UndefinedValue("division by zero", expr, "the divisor of `/` is zero here")
+            m, dim = a.magnitude / b.magnitude, a.dim / b.dim
+        return Value(_checked(m, expr, f"the result of `{expr.op}`"), dim, percent)
     if isinstance(expr, ast.Call):
-        args = [evaluate(a, values) for a in expr.args]
+        args = [_evaluate(a, values) for a in expr.args]
         f = expr.func
         if f == "min":
             return min(args, key=lambda v: v.magnitude)
@@ -171,7 +227,8 @@ def evaluate(expr: ast.Node, values: Mapping[str, Value]) -> Value:
         if f == "abs":
             return Value(abs(args[0].magnitude), args[0].dim, args[0].percent)
         if f in ("sin", "cos"):
-            return Value((math.sin if f == "sin" else math.cos)(args[0].magnitude), DIMENSIONLESS)
+            x = _checked(args[0].magnitude, expr.args[0], f"the argument of `{f}`")
+            return Value((math.sin if f == "sin" else math.cos)(x), DIMENSIONLESS)
         if f == "ramp":
             raise DimensionError("`ramp` depends on time and has no single value here", expr)
         raise DimensionError(f"unknown function `{f}`", expr)
@@ -205,19 +262,53 @@ def compile_expr(expr: ast.Node) -> Callable[[float, Measurement], float]:
     """A closure ``f(t, measure)`` evaluating a resolved expression in canonical units.
 
     ``expr`` must come from :func:`resolve` (no names left). Constants become a closure that
-    returns the number, so a constant setpoint costs one call per tick.
+    returns the number, so a constant setpoint costs one call per tick. The closure either
+    returns a finite float or raises :class:`UndefinedValue` naming ``expr`` (a division by
+    zero, an overflow, a NaN or a domain error anywhere inside it): one guard per expression,
+    not per operation, so the common case costs one subtraction and one compare.
     """
     if isinstance(expr, ast.Quantity):
-        value = expr.value * unit_info(expr.unit).factor
+        value = quantity_of(expr).magnitude  # finite, or UndefinedValue now
+        return lambda t, m: value
+    inner = _compile(expr)
+
+    def guarded(t, m):
+        try:
+            v = inner(t, m)
+        except (ArithmeticError, ValueError) as exc:
+            raise UndefinedValue(f"`{_text(expr)}` has no value here ({_reason(exc)})", expr) from None
+        if v - v == 0.0:
+            return v
+        raise UndefinedValue(f"`{_text(expr)}` has no finite value here ({_nonfinite_word(v)})", expr)
+    return guarded
+
+
+def _text(expr: ast.Node) -> str:
+    from .syntax.printer import expr_text
+    return _short(expr_text(expr), 60)
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, ZeroDivisionError):
+        return "division by zero"
+    if isinstance(exc, OverflowError):
+        return "overflow"
+    return "outside the domain of a function"
+
+
+def _compile(expr: ast.Node) -> Callable[[float, Measurement], float]:
+    """The unguarded closure of :func:`compile_expr` (Python's float errors pass through)."""
+    if isinstance(expr, ast.Quantity):
+        value = quantity_of(expr).magnitude
         return lambda t, m: value
     if isinstance(expr, ast.Measure):
         direction, quantity = expr.direction, expr.quantity
         return lambda t, m: m(direction, quantity)
     if isinstance(expr, ast.Neg):
-        inner = compile_expr(expr.operand)
+        inner = _compile(expr.operand)
         return lambda t, m: -inner(t, m)
     if isinstance(expr, ast.BinOp):
-        a, b = compile_expr(expr.left), compile_expr(expr.right)
+        a, b = _compile(expr.left), _compile(expr.right)
         return {
             "+": lambda t, m: a(t, m) + b(t, m),
             "-": lambda t, m: a(t, m) - b(t, m),
@@ -225,7 +316,7 @@ def compile_expr(expr: ast.Node) -> Callable[[float, Measurement], float]:
             "/": lambda t, m: a(t, m) / b(t, m),
         }[expr.op]
     if isinstance(expr, ast.Call):
-        args = [compile_expr(a) for a in expr.args]
+        args = [_compile(a) for a in expr.args]
         f = expr.func
         if f == "ramp":
             start, end, length = args

@@ -42,7 +42,7 @@ from typing import Callable, NamedTuple, Optional
 
 from ..backends.base import BackendOptions, Twist
 from ..errors import CtlRuntimeError, Diagnostic
-from ..expr import compile_expr
+from ..expr import UndefinedValue, compile_expr
 from . import conditions as C
 from .laws import PILaw, make_force_law, make_track_law
 from .supervise import BackendHang, CtrlC, Fault, Limits, Watchdog, default_watchdog, nonfinite_fields
@@ -100,7 +100,8 @@ class RunResult:
     ``outcome`` is ``done``, ``fail`` or ``stopped`` (safe stop); ``message`` says why for fail
     and stopped; ``cause`` is the short kind of a stop (``force limit``, ``torque limit``,
     ``velocity limit``, ``non-finite reading``, ``backend error``, ``backend hang``,
-    ``interrupted``, ``time limit``); ``moves`` lists every move that ran; ``trace`` holds the
+    ``interrupted``, ``time limit``, ``undefined value`` — an expression of a setpoint or an
+    ``until`` line without a finite value, e.g. a division by zero); ``moves`` lists every move that ran; ``trace`` holds the
     columns (and ``trace.path`` the CSV written); ``carry`` continues a session.
     """
 
@@ -204,6 +205,9 @@ class _Runner:
                 message = f"{len(self.moves)} move{'s' if len(self.moves) != 1 else ''} done"
         except Fault as fault:
             outcome, message, cause = "stopped", fault.message, fault.kind
+        except UndefinedValue as undefined:  # e.g. `x force / y force` with no y force yet
+            where = f"line {undefined.line}: " if undefined.line else ""
+            outcome, message, cause = "stopped", where + undefined.message, "undefined value"
         except BackendHang as hang:
             outcome, message, cause = "stopped", str(hang), "backend hang"
         except KeyboardInterrupt:
@@ -397,10 +401,10 @@ class _Runner:
             row_az = tfaz
             if turning:
                 tfaz += frame_w * T
-            # 6. until, 7. trace
-            fired = check()
+            # 7. trace, then 6. until: the row is kept even when a condition has no value
             append((t, mi, line, px, py, paz, ox, oy, row_az, fx, fy, mz, ux, uy, tool_w,
                     mvx, mvy, wwz, SP[0], SP[1], SP[2], S[14], dist, cmd[0], cmd[1], cmd[2]))
+            fired = check()
             if fired >= 0:
                 break
             try:
