@@ -3,15 +3,18 @@
 
 The pose integrates the commanded twist (so ``distance`` and ``displacement`` conditions can end
 a move), the twist reads back as commanded, and the wrench is constant: zero, or
-``BackendOptions.extra["wrench"]`` (fx, fy, mz). Every call costs a few hundred nanoseconds,
-so a benchmark of the executor on this backend measures the executor alone.
+``BackendOptions.extra["wrench"]`` (fx, fy, mz; six values in a spatial world). Every call
+costs a few hundred nanoseconds, so a benchmark of the executor on this backend measures the
+executor alone. Its space is the program's (``WorldPlan.space``): a spatial program gets
+:class:`~ctl_lang.backends.base.State6` readings, the tool's rotation integrated exactly.
 """
 
 from __future__ import annotations
 
 import math
 
-from .base import BackendError, BackendOptions, Pose, State, Twist, Wrench
+from .base import (IDENTITY, BackendError, BackendOptions, Pose, Pose6, State, State6, Twist, Twist6, Wrench,
+                   Wrench6)
 
 __all__ = ["NullBackend"]
 
@@ -32,6 +35,10 @@ class NullBackend:
         rate = getattr(options.robot, "rate", 50.0) if options.robot is not None else 50.0
         self.period = 1.0 / rate
         extra = options.extra or {}
+        self.space = getattr(options.world, "space", "planar") or "planar"
+        if self.space == "spatial":
+            self._reset6(extra)
+            return
         self._wrench = Wrench(*extra.get("wrench", (0.0, 0.0, 0.0)))
         self._tick = 0
         self._twist = Twist()
@@ -39,10 +46,24 @@ class NullBackend:
         self._state = State(0.0, self._pose, self._twist, self._wrench, self._pose, self._pose)
         self._running = True
 
-    def read(self) -> State:
+    def _reset6(self, extra: dict) -> None:
+        self._wrench = Wrench6(*extra.get("wrench", (0.0,) * 6))
+        self._tick = 0
+        self._twist = Twist6()
+        self._p = (0.0, 0.0, 0.0)
+        self._R = IDENTITY
+        self._state = State6(0.0, Pose6(), Twist6(), self._wrench, Pose6(), Pose6(), IDENTITY)
+        self._running = True
+
+    def read(self):
         return self._state
 
-    def command(self, twist: Twist) -> None:
+    def command(self, twist) -> None:
+        if self.space == "spatial":
+            if not all(math.isfinite(v) for v in twist) or len(twist) != 6:
+                raise BackendError(f"not a finite spatial twist: {tuple(twist)}")
+            self._twist = Twist6(*twist)
+            return
         vx, vy, wz = twist
         if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(wz)):
             raise BackendError(f"non-finite commanded twist ({vx}, {vy}, {wz})")
@@ -51,6 +72,9 @@ class NullBackend:
     def step(self) -> None:
         if not self._running:
             raise BackendError("the null backend is not running: call reset() first")
+        if self.space == "spatial":
+            self._step6()
+            return
         T, p, v = self.period, self._pose, self._twist
         self._pose = p = Pose(p.x + v.vx * T, p.y + v.vy * T, p.az + v.wz * T)
         self._tick += 1
@@ -58,3 +82,14 @@ class NullBackend:
 
     def close(self) -> None:
         self._running = False
+
+    def _step6(self) -> None:
+        from ..compiler.spatial import angles_xyz
+        from ..runtime.spatial import _mul, _rodrigues
+        T, (x, y, z), v = self.period, self._p, self._twist
+        self._p = p = (x + v.vx * T, y + v.vy * T, z + v.vz * T)
+        self._R = R = _mul(_rodrigues(v.wx * T, v.wy * T, v.wz * T), self._R)  # ω in world axes
+        self._tick += 1
+        angles = angles_xyz((R[0:3], R[3:6], R[6:9]))
+        pose = Pose6(*p, *angles)
+        self._state = State6(self._tick * T, pose, v, self._wrench, pose, pose, R)

@@ -7,15 +7,53 @@ Parse → check → lower → backend by name (entry-point group ``ctl_lang.back
 pose) or, with ``--json``, the summary of DESIGN.md §7. Every run writes a trace: ``--trace``,
 or ``<program stem>.trace.csv`` in the current folder. Exit codes: 0 done, 1 fail, 2 program
 error, 3 safe stop.
+
+Every option is validated before anything runs (a bad value is exit 2, never a crash halfway):
+the trace and plot paths (:func:`~ctl_lang.commands.common.output_path`), ``--seed`` (0 to
+2**32 - 1), ``--max-time`` (a positive number of seconds, or ``inf`` for no limit; default
+:data:`DEFAULT_MAX_TIME`, so a program whose `until` can never fire still ends), ``--backend``
+(an installed name, or ``module:factory`` of the user's own code — not the standard library's).
+SIGTERM and SIGHUP act as Ctrl-C does: a safe stop, exit 3, the trace flushed and marked.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 
-__all__ = ["register", "handle", "run_file", "format_result", "default_trace_path"]
+__all__ = ["register", "handle", "run_file", "format_result", "default_trace_path",
+           "DEFAULT_MAX_TIME", "plot_file"]
+
+#: Simulated seconds after which ``ctl run`` stops safely (cause ``time limit``) unless
+#: ``--max-time`` says otherwise: ten minutes, longer than any example program needs.
+DEFAULT_MAX_TIME = 600.0
+
+
+def _usage_error(message: str):
+    import argparse
+    return argparse.ArgumentTypeError(message)
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text, 10)
+    except ValueError:
+        raise _usage_error(f"not a whole number: {text!r}") from None
+    if not 0 <= value < 2 ** 32:
+        raise _usage_error(f"must be between 0 and {2 ** 32 - 1}, got {value}")
+    return value
+
+
+def _max_time(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise _usage_error(f"not a number of seconds: {text!r}") from None
+    if math.isnan(value) or value <= 0:
+        raise _usage_error(f"must be a positive number of seconds (or inf for no limit), got {text}")
+    return value
 
 
 def register(subparsers) -> None:
@@ -33,12 +71,14 @@ def register(subparsers) -> None:
                    help="where to write the trace (default: <program>.trace.csv here)")
     p.add_argument("--plot", metavar="OUT.png", help="also draw forces, velocities and the tool path")
     p.add_argument("--json", action="store_true", help="print the run summary as JSON")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
-    p.add_argument("--backend", default="pymunk", metavar="NAME",
+    p.add_argument("--seed", type=_seed, default=0,
+                   help="seed of the sensor noise, 0 to 2**32-1 (default 0)")
+    p.add_argument("--backend", default=None, metavar="NAME",
                    help="backend to run against: an installed name (default pymunk; entry points "
                         "ctl_lang.backends) or module:factory")
-    p.add_argument("--max-time", type=float, metavar="S",
-                   help="safe stop when the run goes beyond S seconds of simulated time")
+    p.add_argument("--max-time", type=_max_time, default=DEFAULT_MAX_TIME, metavar="S",
+                   help="safe stop when the run goes beyond S seconds of simulated time "
+                        f"(default {DEFAULT_MAX_TIME:g} s; inf: no limit)")
     p.set_defaults(handler=handle)
 
 
@@ -48,43 +88,48 @@ def default_trace_path(program_path: str) -> str:
     return os.path.abspath(f"{stem}.trace.csv")
 
 
+def plot_file(path: str) -> str:
+    """The file a plot is written to: ``path``, with ``.png`` added when it has no extension
+    (as matplotlib does), so that the path printed is the file written."""
+    return path if os.path.splitext(path)[1] else path + ".png"
+
+
 def handle(args) -> int:
-    import signal
-
     from ..cli import EXIT_SAFE_STOP
-    from .common import parse_overrides, print_json
+    from ..runtime.supervise import install_stop_signals
+    from .common import output_path, parse_overrides, print_json
 
-    # Ctrl-C must reach the tick loop as KeyboardInterrupt (a safe stop), even when the shell
-    # that started us had SIGINT ignored (background jobs).
-    try:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    except (ValueError, OSError):
-        pass
+    # Ctrl-C, SIGTERM and SIGHUP must reach the tick loop as a safe stop (and end the command
+    # with exit 3 anywhere else), even when the shell that started us ignored SIGINT.
+    install_stop_signals()
     overrides = parse_overrides(args.params)
-    trace_path = os.path.abspath(args.trace) if args.trace else default_trace_path(args.file)
+    trace_path = output_path(args.trace or default_trace_path(args.file), "trace")
+    plot_path = output_path(plot_file(args.plot), "plot") if args.plot else None
     show_progress = not args.json and sys.stderr.isatty()
     result, plan = run_file(args.file, overrides=overrides, task=args.task, seed=args.seed,
                             backend_name=args.backend, trace_path=trace_path,
-                            progress=show_progress, max_time=args.max_time)
-    if args.plot:
+                            progress=show_progress,
+                            max_time=None if math.isinf(args.max_time) else args.max_time)
+    if plot_path:
         try:
             from ..runtime.plot import plot_run
-            plot_run(result, args.plot, plan=plan)
+            plot_run(result, plot_path, plan=plan)
         except Exception as exc:  # a plot must never hide the outcome of the run
             print(f"warning: could not draw the plot: {exc}", file=sys.stderr)
+            plot_path = None
     if args.json:
         print_json(result.to_json())
     else:
         sys.stdout.write(format_result(result, plan, args.file))
-        if args.plot:
-            print(f"plot:  {os.path.abspath(args.plot)}")
+        if plot_path:
+            print(f"plot:  {plot_path}")
     if result.outcome == "stopped":
         print(f"{args.file}: {result.message}", file=sys.stderr)
         return EXIT_SAFE_STOP
     return result.exit_code
 
 
-def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name="pymunk",
+def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
              trace_path=None, progress=False, max_time=None, watchdog=None):
     """Compile the program at ``path`` and execute it; returns ``(RunResult, TaskPlan)``."""
     from ..backends.base import BackendError
@@ -98,6 +143,8 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name="pymu
     text = read_program(path)
     program = parse(text, path)
     checked = check(program, text, path)
+    if backend_name is None:  # the built-in simulator of the program's space
+        backend_name = "mujoco" if getattr(checked, "space", "planar") == "spatial" else "pymunk"
     try:  # before lowering: a backend may give its robot model, which the design then uses
         backend = _backend(backend_name, os.path.dirname(os.path.abspath(path)))
     except BackendError as exc:
@@ -160,8 +207,12 @@ def _backend(name: str, program_dir: str | None = None):
     import importlib
 
     module_name, _, attr = name.partition(":")
-    if not module_name or not attr:
+    if not _FACTORY_NAME.match(name):
         raise BackendError(f"bad backend `{name}`: write an installed name, or module:factory")
+    top = module_name.split(".")[0]
+    if top in sys.stdlib_module_names or top in sys.builtin_module_names:
+        # `--backend os:system` (or os:abort) would call a function of Python's own library
+        raise BackendError(f"`{name}` names the Python standard library, not a backend")
     added = program_dir is not None and program_dir not in sys.path
     if added:
         sys.path.insert(0, program_dir)
@@ -178,7 +229,30 @@ def _backend(name: str, program_dir: str | None = None):
     if not callable(factory):
         raise BackendError(f"cannot load backend `{name}`: module `{module_name}` "
                            f"({getattr(module, '__file__', '?')}) has no factory `{attr}`")
-    return factory()
+    return _checked_backend(name, factory)
+
+
+_FACTORY_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def _checked_backend(name: str, factory):
+    """``factory()``, which must give an object with the backend protocol's methods; a factory
+    that raises or gives something else is a BackendError (exit 2), not an internal error."""
+    import inspect
+
+    from ..backends.base import BackendError
+
+    if inspect.isbuiltin(factory):
+        raise BackendError(f"`{name}` is a built-in function, not a backend factory")
+    try:
+        backend = factory()
+    except Exception as exc:
+        raise BackendError(f"cannot create backend `{name}`: {type(exc).__name__}: {exc}") from None
+    missing = [m for m in ("reset", "read", "command", "step") if not callable(getattr(backend, m, None))]
+    if missing:
+        raise BackendError(f"`{name}` did not give a backend: it has no {', '.join(missing)} "
+                           "(a backend implements reset, read, command, step and close)")
+    return backend
 
 
 def _robot_model(backend) -> dict | None:
@@ -210,25 +284,33 @@ def _num(x, digits=2) -> str:
 
 def format_result(result, plan, path: str) -> str:
     """The per-move table ``ctl run`` prints, and the outcome, trace path and speed lines."""
+    spatial = getattr(plan.world, "space", "planar") == "spatial"
+    forces = ("fx", "fy", "fz", "mx", "my", "mz") if spatial else ("fx", "fy", "mz")
+    poses = ("x", "y", "z", "az") if spatial else ("x", "y", "az")
     header = ("#", "task", "line", "until that fired", "outcome", "t start", "t end",
-              "fx N", "fy N", "mz N*mm", "x mm", "y mm", "az deg")
+              *(f"{k} {'N*mm' if k.startswith('m') else 'N'}" for k in forces),
+              *(f"{k} {'deg' if k.startswith('a') else 'mm'}" for k in poses))
     rows = []
     for k, m in enumerate(result.moves, 1):
         fired = f"{m.fired_line}: {m.fired_text}" if m.fired_line is not None else (m.message or "-")
         if m.outcome == "fail" and m.message:
             fired += f'  "{m.message}"'
         f = m.final
-        az = f["az"] * 180.0 / math.pi if f["az"] is not None and math.isfinite(f["az"]) else None
+
+        def shown(key):
+            value = f.get(key)
+            if key.startswith("a") and value is not None and math.isfinite(value):
+                return _num(value * 180.0 / math.pi)
+            return _num(value, 1 if key.startswith("m") else 2)
         rows.append((str(k), m.task, str(m.line), fired, m.outcome, _num(m.t_start), _num(m.t_end),
-                     _num(f["fx"]), _num(f["fy"]), _num(f["mz"], 1), _num(f["x"]), _num(f["y"]),
-                     _num(az)))
+                     *(shown(key) for key in forces), *(shown(key) for key in poses)))
     world = plan.world.name or plan.world.path or "-"
     backend = getattr(plan, "backend_label", None)  # set by run_file for a non-default backend
     lines = [f"{path}: world {world}{', ' + backend if backend else ''}, {len(plan.sequence)} "
              f"move{'s' if len(plan.sequence) != 1 else ''} in the sequence"]
     if rows:
         widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
-        right = {0, 2, 5, 6, 7, 8, 9, 10, 11, 12}
+        right = {0, 2} | set(range(5, len(header)))
 
         def fmt(cells):
             return "  ".join(c.rjust(w) if i in right else c.ljust(w)

@@ -29,6 +29,7 @@ from __future__ import annotations
 from typing import Callable, Sequence
 
 from ..expr import compile_expr, is_constant
+from ..space import PLANAR, Space
 from ..syntax import ast
 
 __all__ = ["SLOT_TIME", "SLOT_DISTANCE", "SLOT_FORCE", "SLOT_VELOCITY", "SLOT_POSITION",
@@ -46,31 +47,25 @@ _BY_QUANTITY = {"force": SLOT_FORCE, "velocity": SLOT_VELOCITY, "position": SLOT
                 "displacement": SLOT_DISPLACEMENT}
 
 
-def slot_of(direction: str | None, quantity: str) -> int:
-    """The slot index of a measurement; ValueError for one the planar runtime does not know."""
-    if quantity == "time":
-        return SLOT_TIME
-    if quantity == "distance":
-        return SLOT_DISTANCE
-    table = _BY_QUANTITY.get(quantity)
-    if table is None or direction not in table:
-        raise ValueError(f"no measurement `{direction} {quantity}` in a planar task")
-    return table[direction]
+def slot_of(direction: str | None, quantity: str, space: Space = PLANAR) -> int:
+    """The slot index of a measurement in ``space`` (the planar tables above are its special
+    case); ValueError for one the space does not know."""
+    return space.slot(direction, quantity)
 
 
 Thunk = Callable[[], float]
 
 
-def _operand(node: ast.Node, S: list) -> tuple[str, object]:
+def _operand(node: ast.Node, S: list, space: Space) -> tuple[str, object]:
     """('const', value) | ('slot', index) | ('fn', closure) for one side of a comparison."""
     if is_constant(node):
         return "const", float(compile_expr(node)(0.0, None))
     if isinstance(node, ast.Measure):
-        return "slot", slot_of(node.direction, node.quantity)
+        return "slot", slot_of(node.direction, node.quantity, space)
     f = compile_expr(node)
 
     def measure(direction, quantity, _S=S):
-        return _S[slot_of(direction, quantity)]
+        return _S[slot_of(direction, quantity, space)]
 
     return "fn", (lambda: f(S[SLOT_TIME], measure))
 
@@ -105,15 +100,15 @@ def _compare(op: str, left, right, S: list) -> Thunk:
     return lambda: fn(a(), b())
 
 
-def compile_cond(node: ast.Node, S: list) -> Thunk:
+def compile_cond(node: ast.Node, S: list, space: Space = PLANAR) -> Thunk:
     """A closure ``() -> bool`` for a resolved condition reading the slot list ``S``."""
     if isinstance(node, ast.Compare):
-        return _compare(node.op, _operand(node.left, S), _operand(node.right, S), S)
+        return _compare(node.op, _operand(node.left, S, space), _operand(node.right, S, space), S)
     if isinstance(node, ast.Not):
-        inner = compile_cond(node.operand, S)
+        inner = compile_cond(node.operand, S, space)
         return lambda: not inner()
     if isinstance(node, ast.BoolOp):
-        a, b = compile_cond(node.left, S), compile_cond(node.right, S)
+        a, b = compile_cond(node.left, S, space), compile_cond(node.right, S, space)
         if node.op == "and":
             return lambda: a() and b()
         return lambda: a() or b()
@@ -130,9 +125,9 @@ class UntilSet:
 
     __slots__ = ("lines", "check", "S")
 
-    def __init__(self, lines: Sequence, S: list) -> None:
+    def __init__(self, lines: Sequence, S: list, space: Space = PLANAR) -> None:
         self.S = S
-        self.lines = [_line(compile_cond(u.cond, S), float(u.duration or 0.0), S) for u in lines]
+        self.lines = [_line(compile_cond(u.cond, S, space), float(u.duration or 0.0), S) for u in lines]
         self.check = _chain(self.lines)
 
 

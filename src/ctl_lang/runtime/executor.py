@@ -43,6 +43,7 @@ from typing import Callable, NamedTuple, Optional
 from ..backends.base import BackendOptions, Twist
 from ..errors import CtlRuntimeError, Diagnostic
 from ..expr import UndefinedValue, compile_expr
+from ..space import PLANAR
 from . import conditions as C
 from .laws import PILaw, make_force_law, make_track_law
 from .supervise import BackendHang, CtrlC, Fault, Limits, Watchdog, default_watchdog, nonfinite_fields
@@ -136,7 +137,7 @@ def execute(plan, backend, *, seed: int = 0, base_dir: Optional[str] = None,
             trace_path: Optional[str] = None, reset: bool = True, carry: Optional[Carry] = None,
             watchdog: Optional[float] = None, progress: Optional[Callable[[float, int], None]] = None,
             max_time: Optional[float] = None, options: Optional[BackendOptions] = None,
-            delay: Optional[int] = None) -> RunResult:
+            delay: Optional[int] = None, decouple: bool = True) -> RunResult:
     """Run ``plan.sequence`` against ``backend``; returns a :class:`RunResult` (never raises for
     a fault or Ctrl-C: those give outcome ``stopped``).
 
@@ -150,27 +151,42 @@ def execute(plan, backend, *, seed: int = 0, base_dir: Optional[str] = None,
     ``delay``: ticks between a reading and the command computed from it; by default
     ``plan.robot.delay``, the delay the compiler's stability check assumed (0: the command is
     sent in the tick of its reading — the paper's robot has negligible dead time, §5).
+    A spatial backend runs the 6-D tick loop of :mod:`ctl_lang.runtime.spatial`; ``decouple``
+    (spatial only, default on) applies the compliance matrix's force block to the force laws'
+    outputs (part II's ``K⁻¹``); off, each law uses its own diagonal compliance only.
     """
     if reset:
         backend.reset(options or BackendOptions(robot=plan.robot, world=plan.world, seed=seed,
                                                 base_dir=base_dir))
-    if getattr(backend, "space", "planar") != "planar":
-        raise CtlRuntimeError(Diagnostic(f"the runtime drives planar backends; this one is "
-                                         f"{backend.space!r}", file=plan.source))
+    space = getattr(backend, "space", "planar")
+    plan_space = getattr(plan.world, "space", "planar") or "planar"
+    if space not in ("planar", "spatial") or space != plan_space:
+        raise CtlRuntimeError(Diagnostic(f"the program is {plan_space} but the backend is {space!r}",
+                                         file=plan.source,
+                                         hint="a spatial world (wall3d, contour3d, insertion3d, an MJCF file) "
+                                              "runs on a spatial backend such as `mujoco`"))
     if delay is None:
         delay = getattr(plan.robot, "delay", 0)
-    runner = _Runner(plan, backend, trace_path, carry or Carry(), watchdog, progress, max_time, delay)
+    if space == "spatial":
+        from .spatial import SpatialRunner
+        runner = SpatialRunner(plan, backend, trace_path, carry or Carry(), watchdog, progress, max_time,
+                               delay, decouple=decouple)
+    else:
+        runner = _Runner(plan, backend, trace_path, carry or Carry(), watchdog, progress, max_time, delay)
     return runner.run()
 
 
 class _Runner:
     """One execution: the backend, the trace, the slots, and the move sequence."""
 
+    SPACE = PLANAR  # a subclass for another space brings its own tick loop (runtime/spatial.py)
+    ZERO = _ZERO  # the twist of a stop
+
     def __init__(self, plan, backend, trace_path, carry, watchdog, progress, max_time, delay):
         self.plan = plan
         self.backend = backend
         self.period = float(getattr(backend, "period", 0.0) or plan.robot.period)
-        self.trace = TraceWriter(trace_path)
+        self.trace = TraceWriter(trace_path, self.SPACE.trace_columns)
         self.carry = carry
         self.limits = Limits(plan.robot.limits)
         self.delay = int(delay or 0)
@@ -178,7 +194,7 @@ class _Runner:
         self.ctrl_c = CtrlC()
         self.progress = progress
         self.max_time = max_time
-        self.S = [0.0] * C.N_SLOTS
+        self.S = [0.0] * self.SPACE.n_slots
         self.moves: list[MoveResult] = []
         self.last = None  # last reading: (t, x, y, az, fx, fy, mz) for `final`
         self.t_first = None
@@ -210,22 +226,49 @@ class _Runner:
             outcome, message, cause = "stopped", where + undefined.message, "undefined value"
         except BackendHang as hang:
             outcome, message, cause = "stopped", str(hang), "backend hang"
-        except KeyboardInterrupt:
-            outcome, message, cause = "stopped", "interrupted (Ctrl-C)", "interrupted"
+        except KeyboardInterrupt:  # Ctrl-C, SIGTERM or SIGHUP (supervise.CtrlC)
+            outcome, message, cause = "stopped", self.ctrl_c.describe(), "interrupted"
         if outcome == "stopped":
             message = "safe stop: " + message
             self._safe_stop(message)
-        trace = self.trace.finish()
+        trace, trace_error = self._finish_trace()
+        if trace_error and outcome == "done":  # the robot is at rest already; say the trace is lost
+            outcome, message, cause = "stopped", "safe stop: " + trace_error, "trace error"
         last = self.last or self._last_row()
         sim = (last[0] - self.t_first) if last and self.t_first is not None else 0.0
         return RunResult(outcome, message, self.moves, trace, cause, self.carry,
                          wall_time=time.perf_counter() - wall0, sim_time=sim)
 
+    def _pack_trace(self) -> None:
+        """Write a block of the trace; a file that fails (disk full, gone) is a safe stop."""
+        try:
+            self.trace.pack()
+        except OSError as exc:
+            self._drop_trace_file()
+            raise Fault("trace error", f"cannot write the trace {self.trace.path}: "
+                                       f"{exc.strerror or exc}") from None
+
+    def _finish_trace(self):
+        """``(Trace, None)``, or ``(Trace kept in memory, why the file failed)``."""
+        try:
+            return self.trace.finish(), None
+        except OSError as exc:
+            self._drop_trace_file()
+            return self.trace.finish(), f"cannot write the trace {self.trace.path}: {exc.strerror or exc}"
+
+    def _drop_trace_file(self) -> None:
+        """Stop writing the trace file after an error (the rows stay in memory)."""
+        broken, self.trace._file = self.trace._file, None
+        try:
+            broken.close()
+        except (OSError, AttributeError):
+            pass
+
     def _command_zero(self) -> None:
         """End of the program: the robot stops where it is (the pending commands are dropped)."""
         self.carry.pending = []
         try:
-            self.backend.command(_ZERO)
+            self.backend.command(self.ZERO)
         except Exception as exc:
             raise Fault("backend error", f"the backend failed in command(): {_describe(exc)}") from None
 
@@ -236,7 +279,7 @@ class _Runner:
         try:  # a Ctrl-C now must not cut the stop short: CtrlC only notes it
             with CtrlC(), Watchdog(wd.timeout) as guard:  # nor a hung backend hang it
                 guard.beat = time.perf_counter()
-                self.backend.command(_ZERO)
+                self.backend.command(self.ZERO)
                 guard.beat = 0.0
         except (Exception, BackendHang, KeyboardInterrupt):
             pass
@@ -418,7 +461,7 @@ class _Runner:
             ticks += 1
             if not ticks & 63:
                 if len(rows) >= BLOCK:
-                    trace.pack()
+                    self._pack_trace()
                     rows = trace.rows
                     append = rows.append
                 if progress is not None and perf() > next_progress:

@@ -34,15 +34,22 @@ from typing import Optional
 
 import numpy as np
 
+from ..space import PLANAR, SPATIAL
+
 __all__ = ["COLUMNS", "NUMERIC_COLUMNS", "BLOCK", "TraceWriter", "Trace", "read_csv"]
 
-NUMERIC_COLUMNS = ("t", "move", "line", "x", "y", "az", "tf_x", "tf_y", "tf_az", "fx", "fy", "mz",
-                   "vx", "vy", "wz", "mvx", "mvy", "mwz", "sp_x", "sp_y", "sp_az", "theta",
-                   "distance", "cmd_x", "cmd_y", "cmd_az")
+NUMERIC_COLUMNS = PLANAR.trace_columns  # the planar trace (a spatial one: SPATIAL.trace_columns)
 COLUMNS = NUMERIC_COLUMNS + ("outcome",)
+SPATIAL_COLUMNS = SPATIAL.trace_columns + ("outcome",)
 BLOCK = 4096
 _INT_COLUMNS = {"move", "line"}
-_ROW_FORMAT = ",".join("%d" if c in _INT_COLUMNS else "%.10g" for c in NUMERIC_COLUMNS)
+
+
+def _row_format(numeric: tuple[str, ...]) -> str:
+    return ",".join("%d" if c in _INT_COLUMNS else "%.10g" for c in numeric)
+
+
+_ROW_FORMAT = _row_format(NUMERIC_COLUMNS)
 
 
 class Trace:
@@ -52,11 +59,17 @@ class Trace:
     ``trace.path`` is the CSV file written (None when the run wrote none).
     """
 
-    def __init__(self, data: np.ndarray, marks: dict[int, str], path: Optional[str]) -> None:
+    def __init__(self, data: np.ndarray, marks: dict[int, str], path: Optional[str],
+                 numeric: tuple[str, ...] = NUMERIC_COLUMNS) -> None:
         self.data = data
         self.marks = dict(marks)
         self.path = path
-        self._index = {name: i for i, name in enumerate(NUMERIC_COLUMNS)}
+        self.numeric = numeric
+        self._index = {name: i for i, name in enumerate(numeric)}
+
+    @property
+    def spatial(self) -> bool:
+        return "z" in self._index
 
     def __len__(self) -> int:
         return self.data.shape[0]
@@ -71,19 +84,18 @@ class Trace:
 
     @property
     def columns(self) -> tuple[str, ...]:
-        return COLUMNS
+        return self.numeric + ("outcome",)
 
     def write_csv(self, path: str) -> str:
         """Write the whole trace as CSV (header line, one row per tick); returns the path."""
         with open(path, "w", encoding="utf-8", newline="\n") as out:
-            out.write(",".join(COLUMNS) + "\n")
-            _write_rows(out, self.data, self.marks, 0)
+            out.write(",".join(self.columns) + "\n")
+            _write_rows(out, self.data, self.marks, 0, _row_format(self.numeric))
         return path
 
 
-def _write_rows(out, block: np.ndarray, marks: dict[int, str], first: int) -> None:
+def _write_rows(out, block: np.ndarray, marks: dict[int, str], first: int, fmt: str = _ROW_FORMAT) -> None:
     lines = []
-    fmt = _ROW_FORMAT
     for k, row in enumerate(block.tolist()):
         text = fmt % tuple(row)
         lines.append(text + "," + marks.get(first + k, ""))
@@ -98,9 +110,11 @@ class TraceWriter:
     least :data:`BLOCK` rows (checked every 64 ticks, so a block may hold a few more).
     """
 
-    __slots__ = ("rows", "blocks", "marks", "count", "path", "_file")
+    __slots__ = ("rows", "blocks", "marks", "count", "path", "_file", "numeric", "_fmt")
 
-    def __init__(self, path: Optional[str] = None) -> None:
+    def __init__(self, path: Optional[str] = None, numeric: tuple[str, ...] = NUMERIC_COLUMNS) -> None:
+        self.numeric = numeric
+        self._fmt = _row_format(numeric)
         self.rows: list[tuple] = []
         self.blocks: list[np.ndarray] = []
         self.marks: dict[int, str] = {}
@@ -109,7 +123,7 @@ class TraceWriter:
         self._file = None
         if path is not None:
             self._file = open(path, "w", encoding="utf-8", newline="\n")
-            self._file.write(",".join(COLUMNS) + "\n")
+            self._file.write(",".join(numeric + ("outcome",)) + "\n")
 
     def append(self, row: tuple) -> None:
         """Add one row (the tick loop appends to ``rows`` itself and calls :meth:`pack`)."""
@@ -124,9 +138,9 @@ class TraceWriter:
         n = len(self.rows)
         # fromiter over the chained rows is twice as fast as np.array on a list of tuples
         block = np.fromiter(chain.from_iterable(self.rows), dtype=float,
-                            count=n * len(NUMERIC_COLUMNS)).reshape(n, len(NUMERIC_COLUMNS))
+                            count=n * len(self.numeric)).reshape(n, len(self.numeric))
         if self._file is not None:
-            _write_rows(self._file, block, self.marks, self.count)
+            _write_rows(self._file, block, self.marks, self.count, self._fmt)
             self._file.flush()
         self.blocks.append(block)
         self.count += len(self.rows)
@@ -151,22 +165,23 @@ class TraceWriter:
         if self.blocks:
             data = np.concatenate(self.blocks) if len(self.blocks) > 1 else self.blocks[0]
         else:
-            data = np.zeros((0, len(NUMERIC_COLUMNS)))
-        return Trace(data, self.marks, self.path)
+            data = np.zeros((0, len(self.numeric)))
+        return Trace(data, self.marks, self.path, self.numeric)
 
 
 def read_csv(path: str) -> Trace:
     """Read a trace CSV written by ctl_lang back into a :class:`Trace` (tests, plotting)."""
     with open(path, encoding="utf-8") as f:
-        header = f.readline().strip().split(",")
-        if tuple(header) != COLUMNS:
+        header = tuple(f.readline().strip().split(","))
+        if header not in (COLUMNS, SPATIAL_COLUMNS):
             raise ValueError(f"{path}: not a ctl_lang trace (unexpected columns)")
+        numeric = header[:-1]
         rows, marks = [], {}
         for k, line in enumerate(f):
             parts = line.rstrip("\n").split(",")
             rows.append([float(p) for p in parts[:-1]])
             if parts[-1]:
                 marks[k] = parts[-1]
-    data = np.array(rows, dtype=float) if rows else np.zeros((0, len(NUMERIC_COLUMNS)))
-    return Trace(data, marks, path)
+    data = np.array(rows, dtype=float) if rows else np.zeros((0, len(numeric)))
+    return Trace(data, marks, path, numeric)
 
