@@ -114,6 +114,7 @@ class Lowerer:
         self._robot_given: dict[str, ast.Node] = {}
         self._per_direction_compliance: dict[str, float] = {}
         self._translation_compliance: Optional[float] = None
+        self._delay_seconds = 0.0  # the robot's `delay`, turned into ticks once the rate is known
         self.params: dict[str, ex.Value] = {}
         self._param_nodes: dict[str, ast.ParamStmt] = {}
         self.frames: dict[str, _FrameDef] = {}
@@ -278,13 +279,37 @@ class Lowerer:
         if node.path is not None and not self._world_file_exists(node.path):
             self._error(node, f"no such world file: {node.path}",
                         "a relative path is read from the program's folder")
+        elif node.path is not None and self.space == "spatial":
+            problem = self._mjcf_problem(node.path)
+            if problem:
+                self._error(node, f"world file {node.path} {problem}",
+                            "a spatial world file is MuJoCo's MJCF: <mujoco><worldbody>…</worldbody></mujoco>")
 
-    def _world_file_exists(self, path: str) -> bool:
+    def _world_file(self, path: str):
         from pathlib import Path
         where = Path(path)
         if not where.is_absolute() and self.path not in ("<input>", "<stdin>", "-"):
             where = Path(self.path).parent / where
-        return where.is_file()
+        return where
+
+    def _world_file_exists(self, path: str) -> bool:
+        return self._world_file(path).is_file()
+
+    def _mjcf_problem(self, path: str) -> Optional[str]:
+        """What is wrong with an MJCF world file that can be told without the physics engine
+        (not well-formed XML, not <mujoco>, no <worldbody>), or None."""
+        import xml.etree.ElementTree as ElementTree
+        try:
+            root = ElementTree.parse(self._world_file(path)).getroot()
+        except ElementTree.ParseError as exc:
+            return f"is not well-formed XML ({exc})"
+        except (OSError, ValueError) as exc:
+            return f"cannot be read ({type(exc).__name__})"
+        if root.tag != "mujoco":
+            return f"is not MJCF: its root element is <{root.tag}>, not <mujoco>"
+        if root.find("worldbody") is None:
+            return "has no <worldbody>: the workpieces go there"
+        return None
 
     def visit_RobotStmt(self, node: ast.RobotStmt):
         for item in node.items:
@@ -339,6 +364,16 @@ class Lowerer:
             self.robot.resolution = self._number(node.value, self.params, (LENGTH,), "the position resolution")
         elif node.key == "noise":
             self.robot.noise = self._number(node.value, self.params, (FORCE,), "the force sensor noise")
+        elif node.key == "damping":
+            damping = self._number(node.value, self.params, (TIME,), "the damping of the compliance")
+            if damping < 0:
+                self._error(node.value, "the damping of the compliance must be >= 0 s",
+                            "it is a time constant: the sensor reads k0*(delta + tau*d(delta)/dt)")
+            self.robot.damping = damping
+        elif node.key == "delay":
+            self._delay_seconds = self._number(node.value, self.params, (TIME,), "the computation delay")
+            if self._delay_seconds < 0:
+                self._error(node.value, "the computation delay must be >= 0 s")
 
     def visit_Limit(self, node: ast.Limit):
         dims = {"force": (FORCE,), "torque": (TORQUE,), "velocity": (VELOCITY, ANGULAR_VELOCITY)}[node.kind]
@@ -365,6 +400,9 @@ class Lowerer:
                     compliance[d] = self._translation_compliance
         compliance.update(self._per_direction_compliance)
         self.robot.compliance = compliance
+        # a command computed within a tick reaches the joint controllers with the next setpoint:
+        # a delay is counted in whole ticks, rounded up (docs/laws.md)
+        self.robot.delay = math.ceil(max(0.0, self._delay_seconds) * self.robot.rate - 1e-9)
 
     def visit_ParamStmt(self, node: ast.ParamStmt):
         value = self._eval(node.value, self.params)
@@ -695,16 +733,20 @@ class Lowerer:
     def _stability(self, plan: DirectionPlan, node: ast.Node, what: str) -> None:
         law = plan.law
         law_type, gains = stability.law_gains(law)
-        model = stability.LoopModel(self.robot.omega, self.robot.zeta, self.robot.period, self.robot.delay)
+        # one model (docs/laws.md): the world's damper and delay are in it; a tracking loop is
+        # the frame's orientation against the contact
+        kind = "track" if plan.mode == "track" else "force"
+        model = stability.LoopModel(self.robot.omega, self.robot.zeta, self.robot.period, self.robot.delay,
+                                    self.robot.damping, kind)
         key = (law_type, gains, model)
         if key not in self._stability_cache:
             result = stability.analyse(law_type, gains, model)
-            rise = stability.rise_time(law_type, gains, model) if result.stable else None
-            self._stability_cache[key] = (result, rise)
-        result, rise = self._stability_cache[key]
+            step = stability.step_metrics(law_type, gains, model) if result.stable and kind == "force" else None
+            self._stability_cache[key] = (result, step)
+        result, step = self._stability_cache[key]
         plan.predictions["stability"] = result.to_json()
-        if plan.mode == "force" and rise is not None:
-            plan.predictions["rise_time_90"] = round(rise, 4)
+        if step is not None:  # a force step from contact at rest, from the same model
+            plan.predictions.update({k: v for k, v in step.to_json().items() if v is not None})
         rate = f"{self.robot.rate:g} Hz"
         if not result.stable:
             self._error(node, f"{what} is unstable at {rate}: {law.describe()} gives a closed-loop pole at "
@@ -717,6 +759,15 @@ class Lowerer:
                 node, f"{what} is nearly unstable at {rate}: the gains are {1 / result.gain_margin:.0%} of the "
                       f"stability limit (limit: {_scaled(law, result.gain_margin).describe()})",
                 "lower the gains (e.g. `speed = 50 %`) or raise the rate"))
+        if result.stable and result.stable_with_one_more_tick is False:
+            ticks = self.robot.delay + 1
+            self._move_warnings.append(self._warning(
+                node, f"{what} becomes unstable with one more tick of computation delay "
+                      f"({ticks} tick{'s' if ticks > 1 else ''} = {ticks * self.robot.period * 1000:.3g} ms at {rate}), "
+                      "as a real controller may have",
+                f"with that delay the largest stable gains are "
+                f"{_scaled(law, result.margin_one_more_tick).describe()}; lower the gains, or declare the "
+                "robot's real `delay`"))
 
     def visit_Until(self, node: ast.Until, scope: _Scope) -> list[UntilPlan]:
         return [self.visit(line, scope) for line in node.lines]

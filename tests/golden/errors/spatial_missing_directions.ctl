@@ -1,0 +1,8 @@
+# a spatial move sets all six directions
+world wall3d
+frame f { origin at tool  orientation fixed to tool }
+move compliantly in f {
+    x:  velocity 0 mm/s
+    y:  velocity 0 mm/s
+    az: velocity 0 rad/s
+} until time > 1 s
