@@ -28,8 +28,8 @@ def run(args) -> int:
     from ..syntax import parse
 
     path = "<stdin>" if args.file == "-" else args.file
-    text = read_source(args.file)
     try:
+        text = read_source(args.file)  # inside: an unreadable file gets its JSON answer too
         checked = check(parse(text, path), text, path)
         # the compiler's verdicts too (unstable laws are errors; approach speed over the
         # velocity limit, contact that will be lost, ... are warnings), without running anything

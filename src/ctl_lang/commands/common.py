@@ -1,25 +1,109 @@
-# common.py - helpers shared by the subcommands: reading a program, -p overrides, JSON output
+# common.py - helpers shared by the subcommands: reading a program, output files, -p overrides, JSON
+"""What every subcommand needs at its edges, in one place so that each rule is kept once:
+
+* :func:`read_program` / :func:`read_stdin` — a program's text: only a regular file (not a
+  folder, a device such as ``/dev/zero``, or a FIFO), at most :data:`MAX_PROGRAM_BYTES`, UTF-8
+  with an optional byte-order mark; a bad byte is reported at its line and column;
+* :func:`output_path` — a file the command will write (trace, plot, saved session), checked
+  before any work starts: a folder, a missing folder or an unwritable place is a usage error
+  (exit 2), never an internal error halfway through a run;
+* :func:`print_json` — strict JSON only (RFC 8259): a NaN or an infinity becomes ``null``, so
+  every JSON parser accepts the output;
+* :func:`parse_overrides` — ``-p name=value`` options.
+"""
+
 from __future__ import annotations
 
 import json
+import math
+import os
+import stat
 import sys
-from pathlib import Path
 
 from ..errors import CtlError, Diagnostic
 
-__all__ = ["read_program", "parse_overrides", "print_json"]
+__all__ = ["read_program", "read_stdin", "decode_program", "output_path", "parse_overrides",
+           "print_json", "strict_json", "MAX_PROGRAM_BYTES"]
+
+#: The largest program read (bytes): far above any real program (a 100,000-line one is about
+#: 4 MB), far below what would exhaust memory.
+MAX_PROGRAM_BYTES = 64 * 1024 * 1024
+
+_BOM = "\ufeff"
 
 
 def read_program(path: str) -> str:
     """The text of a program file, or a CtlError saying why it cannot be read."""
     try:
-        return Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            mode = os.fstat(f.fileno()).st_mode
+            if stat.S_ISDIR(mode):
+                raise CtlError(Diagnostic("is a folder, not a program file", file=path))
+            if not stat.S_ISREG(mode):
+                raise CtlError(Diagnostic("not a regular file (a device, pipe or socket); "
+                                          "a program is read from a file or from standard input (-)",
+                                          file=path))
+            data = f.read(MAX_PROGRAM_BYTES + 1)
     except FileNotFoundError:
         raise CtlError(Diagnostic(f"no such file: {path}", file=path)) from None
-    except UnicodeDecodeError as exc:
-        raise CtlError(Diagnostic(f"not a UTF-8 text file ({exc.reason} at byte {exc.start})", file=path)) from None
+    except IsADirectoryError:
+        raise CtlError(Diagnostic("is a folder, not a program file", file=path)) from None
     except OSError as exc:
-        raise CtlError(Diagnostic(f"cannot read the file: {exc.strerror}", file=path)) from None
+        raise CtlError(Diagnostic(f"cannot read the file: {exc.strerror or exc}", file=path)) from None
+    return decode_program(data, path)
+
+
+def read_stdin(stream=None) -> str:
+    """A program from standard input, with the same limits and decoding as a file."""
+    stream = stream if stream is not None else sys.stdin
+    buffer = getattr(stream, "buffer", None)
+    if buffer is None:  # a text stream (tests): already decoded
+        text = stream.read(MAX_PROGRAM_BYTES + 1)
+        return decode_program(text.encode("utf-8", "surrogatepass"), "<stdin>")
+    return decode_program(buffer.read(MAX_PROGRAM_BYTES + 1), "<stdin>")
+
+
+def decode_program(data: bytes, path: str) -> str:
+    """``data`` as program text: size-checked, UTF-8, a leading byte-order mark dropped."""
+    if len(data) > MAX_PROGRAM_BYTES:
+        raise CtlError(Diagnostic(f"the program is larger than {MAX_PROGRAM_BYTES // (1024 * 1024)} MB",
+                                  file=path, hint="is this the right file?"))
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise CtlError(Diagnostic(f"not UTF-8 text: byte 0x{data[exc.start]:02x} cannot start "
+                                  f"or continue a character", line, col, path,
+                                  hint="save the file as UTF-8")) from None
+    return text[1:] if text.startswith(_BOM) else text
+
+
+def output_path(path: str, what: str = "output") -> str:
+    """``path`` made absolute, once it is known that the command can write a file there.
+
+    A folder, a path in a folder that does not exist, or a place the user cannot write is a
+    :class:`CtlError` (exit 2) naming ``what`` ("trace", "plot"). An existing non-regular file
+    (``/dev/null``, ``/dev/stdout``) is accepted; a write that fails later (a full disk) is the
+    writer's to report. Nothing is created here.
+    """
+    full = os.path.abspath(os.path.expanduser(path))
+    where = f"--{what}" if what in ("trace", "plot") else what
+    if os.path.isdir(full) or path.endswith(os.sep):
+        raise CtlError(Diagnostic(f"{where} {path}: is a folder; give a file name",
+                                  file="<command line>", hint=f"e.g. {os.path.join(path, 'out.csv')}"))
+    folder = os.path.dirname(full)
+    if not os.path.isdir(folder):
+        raise CtlError(Diagnostic(f"{where} {path}: the folder {folder} does not exist",
+                                  file="<command line>", hint="create it first, or write elsewhere"))
+    if os.path.exists(full):
+        if not os.access(full, os.W_OK):
+            raise CtlError(Diagnostic(f"{where} {path}: the file cannot be written (permission denied)",
+                                      file="<command line>"))
+    elif not os.access(folder, os.W_OK | os.X_OK):
+        raise CtlError(Diagnostic(f"{where} {path}: the folder {folder} cannot be written "
+                                  "(permission denied)", file="<command line>"))
+    return full
 
 
 def parse_overrides(items: list[str] | None) -> dict[str, str]:
@@ -34,6 +118,18 @@ def parse_overrides(items: list[str] | None) -> dict[str, str]:
     return out
 
 
+def strict_json(data):
+    """``data`` with every non-finite float replaced by None (JSON has no NaN or Infinity)."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: strict_json(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [strict_json(v) for v in data]
+    return data
+
+
 def print_json(data) -> None:
-    json.dump(data, sys.stdout, indent=2, ensure_ascii=False)
+    """Print ``data`` as strict JSON (indented, UTF-8)."""
+    json.dump(strict_json(data), sys.stdout, indent=2, ensure_ascii=False, allow_nan=False)
     sys.stdout.write("\n")

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import print_json, read_program
+from .common import print_json, read_program, read_stdin
 
 __all__ = ["register", "run"]
 
@@ -20,7 +20,7 @@ def register(subparsers) -> None:
 
 def read_source(path: str) -> str:
     """The program text of FILE, or of standard input for ``-``."""
-    return sys.stdin.read() if path == "-" else read_program(path)
+    return read_stdin() if path == "-" else read_program(path)
 
 
 def run(args) -> int:

@@ -13,16 +13,22 @@ is kept and flushed, and the result says why (outcome ``stopped``, exit code 3):
 * the backend not answering: a control tick (its ``read``, ``command`` and ``step``) taking more
   than the watchdog time of wall clock (default ``max(10 periods, 0.5 s)``; a simulation runs far
   faster than real time, so only a hung backend gets near it);
-* Ctrl-C (``KeyboardInterrupt`` inside the tick loop).
+* Ctrl-C, and the two signals that ask a process to end, SIGTERM (``kill``, a service manager)
+  and SIGHUP (the terminal went away): all three act alike (``KeyboardInterrupt`` inside the
+  tick loop), so ``ctl run`` ends with exit 3 and a trace marked ``stopped``, never killed by the
+  signal with the robot still moving.
 
 Ctrl-C is a flag, not an exception, while a run holds :class:`CtrlC` (main thread only): the
-SIGINT handler sets ``CtrlC.requested`` and the tick loop raises ``KeyboardInterrupt`` itself,
+handler of :data:`STOP_SIGNALS` sets ``CtrlC.requested`` and the tick loop raises ``KeyboardInterrupt`` itself,
 once per tick, at a point where the backend is between calls. Python runs a signal handler in
 whatever Python code the main thread is executing, and that may be a callback from C inside the
 backend — pymunk's contact iteration (``Body.each_arbiter``) calls back into Python from
 ``cpBodyEachArbiter`` — where cffi prints an exception and drops it: a ``KeyboardInterrupt``
 raised there was lost and the move went on. A second Ctrl-C before the loop took the first
 raises at once (a backend stuck in Python code or in a system call is interrupted).
+Outside the tick loop (compiling, writing the trace) :func:`install_stop_signals` makes SIGTERM
+and SIGHUP raise ``KeyboardInterrupt`` as SIGINT does, so every command that runs a robot ends
+the same clean way (exit 3) wherever the signal lands.
 
 The watchdog is a daemon thread that looks at the time the current tick began (one float the
 tick loop writes). When a tick overruns and the executor runs in the main thread, the thread
@@ -41,7 +47,43 @@ import time
 from typing import Optional
 
 __all__ = ["Fault", "BackendHang", "Limits", "Watchdog", "CtrlC", "nonfinite_fields",
-           "default_watchdog"]
+           "default_watchdog", "STOP_SIGNALS", "install_stop_signals", "signal_label"]
+
+#: The signals that stop a run safely: Ctrl-C, a polite kill, a hang-up of the terminal.
+STOP_SIGNALS: tuple[int, ...] = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                                      if hasattr(signal, name))
+
+
+def signal_label(signum: Optional[int]) -> str:
+    """How a stop signal is named to a person: ``Ctrl-C`` for SIGINT, else its name."""
+    if signum is None or signum == signal.SIGINT:
+        return "Ctrl-C"
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(signal_label(signum))
+
+
+def install_stop_signals() -> None:
+    """Make SIGINT, SIGTERM and SIGHUP raise ``KeyboardInterrupt`` in the main thread.
+
+    For the whole of a command that runs a robot (``ctl run``, ``ctl repl``, ``ctl reproduce``,
+    ...): the CLI turns the exception into exit 3, and while a run is in its tick loop
+    :class:`CtrlC` takes the signals over and makes them a safe stop. Installed even over an
+    ignored SIGINT (a background job), since a run must remain stoppable. No-op outside the
+    main thread.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for signum in STOP_SIGNALS:
+        try:
+            signal.signal(signum, _raise_interrupt)
+        except (ValueError, OSError):
+            pass
 
 
 class Fault(Exception):
@@ -166,35 +208,49 @@ class Watchdog:
 
 
 class CtrlC:
-    """Ctrl-C during a run as a flag the tick loop polls (see the module docstring): it cannot
-    be lost in a C callback of the backend. Use as a context manager around the run.
+    """Ctrl-C (and SIGTERM, SIGHUP) during a run as a flag the tick loop polls (see the module
+    docstring): it cannot be lost in a C callback of the backend. Use as a context manager
+    around the run; ``requested`` is the flag, ``signum`` the signal that set it.
 
-    Installed only in the main thread, and only over Python's own handler (or another Python
-    callable): a SIGINT that is ignored, or handled outside Python, is left as it is.
+    Installed only in the main thread, and for each signal only over Python's own handler (or
+    another Python callable): a signal that is ignored, or handled outside Python, is left as it
+    is (:func:`install_stop_signals` is how a command says that it wants them).
     """
 
     def __init__(self) -> None:
         self.requested = False
-        self._previous = None
+        self.signum: Optional[int] = None
+        self._previous: dict[int, object] = {}
         self._installed = False
 
     def __enter__(self) -> "CtrlC":
         if threading.current_thread() is threading.main_thread():
-            try:
-                previous = signal.getsignal(signal.SIGINT)
-                if callable(previous):
-                    signal.signal(signal.SIGINT, self._on_sigint)
-                    self._previous, self._installed = previous, True
-            except (ValueError, OSError):
-                self._installed = False
+            for signum in STOP_SIGNALS:
+                try:
+                    previous = signal.getsignal(signum)
+                    if callable(previous):
+                        signal.signal(signum, self._on_sigint)
+                        self._previous[signum] = previous
+                except (ValueError, OSError):
+                    pass
+            self._installed = bool(self._previous)
         return self
 
     def __exit__(self, *exc) -> None:
-        if self._installed:
-            signal.signal(signal.SIGINT, self._previous)
-            self._installed = False
+        for signum, previous in self._previous.items():
+            try:
+                signal.signal(signum, previous)
+            except (ValueError, OSError):
+                pass
+        self._previous = {}
+        self._installed = False
+
+    def describe(self) -> str:
+        """The stop's cause for people: ``interrupted (Ctrl-C)``, ``interrupted (SIGTERM)``."""
+        return f"interrupted ({signal_label(self.signum)})"
 
     def _on_sigint(self, signum, frame) -> None:
         if self.requested:
-            raise KeyboardInterrupt  # the second Ctrl-C: the loop did not get to the first
+            raise KeyboardInterrupt(signal_label(signum))  # a second one: the loop did not get to the first
         self.requested = True
+        self.signum = signum
