@@ -23,7 +23,7 @@ __all__ = ["main", "EXIT_OK", "EXIT_FAIL", "EXIT_REJECTED", "EXIT_SAFE_STOP", "E
 
 EXIT_OK, EXIT_FAIL, EXIT_REJECTED, EXIT_SAFE_STOP, EXIT_INTERNAL = 0, 1, 2, 3, 4
 
-COMMANDS = ("parse", "check", "fmt", "compile", "run", "reproduce", "repl", "identify")
+COMMANDS = ("parse", "check", "fmt", "compile", "run", "reproduce", "sweep", "repl", "identify")
 
 
 def build_parser() -> argparse.ArgumentParser:
