@@ -187,7 +187,7 @@ class SpatialRunner(_Runner):
         for i, d in enumerate(_DIRS):
             outs.append(self._direction6(move, d, i, SP, s_force, s_vel, s_theta, laws))
         decouple = self._decoupler(force_idx) if (force_idx and self.decouple) else None
-        diag = [self._compliance[_DIRS[i]] for i in force_idx]
+        diag = [dirs[_DIRS[i]].compliance for i in force_idx]  # as designed: the diagonal the frame sees
         ff_task, ff_world = _feedforward6(move)
         frame = move.frame
         origin_tool = frame.origin != "world"
