@@ -1,0 +1,560 @@
+# ur5e.py - the UR5e arm as a flange driver of the MuJoCo backend: Fig. 8 resolution, joint servos, supervision
+"""``arm ur5e``: the six-joint arm that moves the flange of the MuJoCo world (DESIGN.md §8).
+
+The MuJoCo backend (:mod:`ctl_lang.backends.mujoco_world`) asks a *flange driver* to move the
+flange; ``arm point`` is the ideal one, :class:`Ur5eDriver` is this arm. Per control period the
+backend hands it the flange twist the executor asked for; the driver does what part II's Fig. 8
+does after the external loops:
+
+1. **resolution** (:meth:`Ur5eDriver.command`): the twist is integrated into a flange setpoint
+   pose ``X_WF,d`` (exactly as the ideal robot integrates it), and the joint setpoint ``q_d`` is
+   moved to it by one damped-least-squares step on MuJoCo's flange Jacobian (``mj_jacBody``) at
+   ``q_d``: ``Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ Δx``. Away from singularities λ = 0 (exact solution);
+   within a margin of one, λ grows as the smallest singular value shrinks (numerical filtering).
+   Aiming at the integrated pose, not only the twist, keeps the joint setpoint from drifting away
+   from the Cartesian path. The setpoint is a **step held over the period** (docs/laws.md, "one
+   timing"): the compiler's loop model assumes exactly that.
+2. **servo** (:meth:`Ur5eDriver.control`, every physics step): each joint's closed position loop
+   is ``h(s) = ω²/(s² + 2ζωs + ω²)`` with the robot block's ``omega``, ``zeta``.
+
+   - ``computed_torque`` (default, part II's "nonlinear decoupling in joint space"):
+     ``τ = M(q)·(kp·e − kd·q̇) + bias``, ``kp = ω²``, ``kd = 2ζω``, on MuJoCo's own mass matrix
+     (``mj_mulM``) and bias forces (``qfrc_bias``), so ``ë + kd·ė + kp·e = 0`` on every joint.
+     The mass matrix is the whole tree's: the dofs of the compliant wrist below the flange enter
+     with their last accelerations, so the wrist's inertial reaction is cancelled too.
+   - ``independent`` (as many industrial robots): ``τ_i = M_ii(q_0)·(kp·e_i − kd·q̇_i) + g_i(q)``
+     with ``q_0`` the start pose (same bandwidth there) and ``g`` the gravity of everything the
+     arm carries, wrist and tool included. The inertial coupling between joints is left in, so a
+     step of one joint moves the others and ``h(s)`` holds only near ``q_0``.
+
+   Both servos feed the contact forces acting on the arm's joints forward (MuJoCo's
+   ``qfrc_constraint`` of the last step): part II's assumption 1 (§4), "the influence of contact
+   forces on the position loops is negligible or compensated for". Without it a 10 N contact
+   would push a position loop of 11 rad/s on a few kilograms of arm back by centimetres. Gravity
+   (arm, wrist and tool) is in ``bias`` / ``g``, so a resting arm holds its pose exactly and a
+   resting tool reads only what the wrist itself sees.
+3. **supervision** (:meth:`Ur5eDriver.check`, after each period): joint range (±360°), joint
+   speed (180°/s), nearness to a singularity (the smallest singular value of the weighted
+   Jacobian below a floor, or the damped solution departing from the asked motion by more than
+   :data:`DEPARTURE_TOLERANCE`), flange outside the reach (850 mm from the shoulder). Each is a
+   ``(kind, message)`` naming the joint; the backend raises :class:`BackendFault`.
+
+Torques go to the arm through its six motor actuators (``ctrl``). Nothing here picks the
+integrator: the backend's physics step (milliseconds) is two orders of magnitude below the
+servo's time constants (``1/ω`` ≈ 90 ms), so any of MuJoCo's integrators holds them.
+
+Frames follow STYLE.md: ``W`` world (MuJoCo's), ``B`` arm base (DH frame 0), ``F`` flange (DH
+frame 6). SI units throughout (the backend converts at the protocol).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Optional
+
+import mujoco
+import numpy as np
+
+from . import ur5e_model as model_figures
+from .ur5e_model import JOINT_NAMES, JOINT_RANGE, JOINT_SPEED, JOINT_TITLES, REACH
+
+__all__ = ["Ur5eDriver", "base_placement", "BASE_IN_START", "DEPARTURE_TOLERANCE", "SINGULAR_FLOOR",
+           "ROTATION_LENGTH", "singularity_factors"]
+
+#: where the arm's base (DH frame 0) sits relative to the flange's start pose, in m: along the
+#: flange's start x and y axes projected on the horizontal, and below the flange (``drop``).
+#: Chosen for the contour3d S-edge (it lies in +x 0..280 mm, +y 0..490 mm of the tool's start);
+#: wall3d and insertion3d move only near the start. See :func:`base_placement`.
+BASE_IN_START = {"x": 0.62, "y": 0.245, "drop": 0.16}
+
+#: rotation rows of the Jacobian are weighted by this length (m per rad), so that translation and
+#: rotation errors compare: 1 degree of flange rotation counts like 1.7 mm
+ROTATION_LENGTH = 0.1
+#: the smallest singular value (m) of the weighted Jacobian below which damping starts
+DAMPING_MARGIN = 0.03
+#: ... and below which the arm is stopped as singular
+SINGULAR_FLOOR = 0.008
+DAMPING_MAX = 0.02  # m, λ at a singularity
+#: relative departure of the damped solution from the asked flange motion that stops the arm
+DEPARTURE_TOLERANCE = 0.05
+_MIN_MOTION = 1e-6  # m per period: below this the departure is not judged (standing still)
+
+
+def _skew(w: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _expm_so3(w: np.ndarray) -> np.ndarray:
+    """Rotation by the vector ``w`` (axis·angle, rad): Rodrigues' formula."""
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-12:
+        return np.eye(3) + _skew(w)
+    k = _skew(w / angle)
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+
+
+def _log_so3(R: np.ndarray) -> np.ndarray:
+    """The rotation vector (axis·angle) of ``R``; small-angle safe."""
+    cos = max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0))
+    angle = math.acos(cos)
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-9:
+        return v / 2.0
+    if angle > math.pi - 1e-6:  # near a half turn: the axis from the symmetric part
+        axis = np.sqrt(np.maximum((np.diag(R) + 1.0) / 2.0, 0.0))
+        axis *= np.sign(v) + (v == 0)
+        return axis * angle
+    return v * (angle / (2.0 * math.sin(angle)))
+
+
+def _quat_from_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
+    return tuple(float(v) for v in q)
+
+
+def base_placement(flange_pos, flange_rot, gravity=(0.0, 0.0, -9.81), placement=None):
+    """Where to mount the arm for a flange start pose: ``(base_pos, base_quat)`` in W.
+
+    The base stands upright (its z against gravity), ``placement["drop"]`` below the flange's
+    start, offset by ``placement["x"]``, ``["y"]`` along the flange's start x and y axes (made
+    horizontal), with its x axis pointing back at the flange. Defaults: :data:`BASE_IN_START`.
+    """
+    placement = {**BASE_IN_START, **(placement or {})}
+    up = -np.asarray(gravity, dtype=float)
+    up = up / np.linalg.norm(up) if np.linalg.norm(up) > 0 else np.array([0.0, 0.0, 1.0])
+    R = np.asarray(flange_rot, dtype=float).reshape(3, 3)
+
+    def horizontal(v: np.ndarray) -> np.ndarray:
+        h = v - up * float(v @ up)
+        n = np.linalg.norm(h)
+        return h / n if n > 1e-9 else h
+
+    ex, ey = horizontal(R[:, 0]), horizontal(R[:, 1])
+    p = np.asarray(flange_pos, dtype=float)
+    base = p + placement["x"] * ex + placement["y"] * ey - placement["drop"] * up
+    toward = horizontal(p - base)
+    if np.linalg.norm(toward) < 1e-9:
+        toward = ex
+    side = np.cross(up, toward)
+    R_WB = np.column_stack([toward, side, up])
+    return tuple(float(v) for v in base), _quat_from_matrix(R_WB)
+
+
+def singularity_factors(q) -> dict[str, float]:
+    """The three factors of the UR Jacobian's determinant, ``det J = a2·a3·s3·s5·(c2·a2 + c23·a3
+    + s234·d5)``, each normalised to 1 far from its singularity: ``elbow`` (q3 = 0, the arm
+    stretched), ``wrist`` (q5 = 0 or 180°, wrist 1 and wrist 3 aligned), ``shoulder`` (the wrist
+    over the base axis)."""
+    a2, a3, d5 = model_figures.A[1], model_figures.A[2], model_figures.D[4]
+    shoulder = math.cos(q[1]) * a2 + math.cos(q[1] + q[2]) * a3 + math.sin(q[1] + q[2] + q[3]) * d5
+    return {"elbow": abs(math.sin(q[2])), "wrist": abs(math.sin(q[4])),
+            "shoulder": abs(shoulder) / (abs(a2) + abs(a3))}
+
+
+_SINGULAR_WORDS = {
+    "elbow": "the elbow (q3) at {q3:.1f}°: the arm is stretched",
+    "wrist": "wrist 2 (q5) at {q5:.1f}°: the wrist 1 and wrist 3 axes line up",
+    "shoulder": "the base (q1): the wrist is over the base axis",
+}
+
+
+class Ur5eDriver:
+    """The UR5e as the MuJoCo backend's flange driver (see the module docstring).
+
+    ``robot`` is the plan's RobotPlan (``omega``, ``zeta``, ``servo``); keyword arguments override
+    it for tests and benchmarks. ``base_pos``/``base_quat`` place the base in W; without them
+    :meth:`place` (from the flange's start pose) must be called before :meth:`mjcf`.
+    """
+
+    name = "ur5e"
+
+    def __init__(self, robot: Any = None, *, omega: Optional[float] = None, zeta: Optional[float] = None,
+                 servo: Optional[str] = None, base_pos=None, base_quat=None, flange_children: str = ""):
+        self.omega = float(omega if omega is not None else getattr(robot, "omega", 11.0))
+        self.zeta = float(zeta if zeta is not None else getattr(robot, "zeta", 0.75))
+        self.servo = servo or getattr(robot, "servo", "computed_torque") or "computed_torque"
+        if self.servo not in ("computed_torque", "independent"):
+            raise ValueError(f"unknown servo `{self.servo}` (computed_torque or independent)")
+        self.kp = self.omega ** 2
+        self.kd = 2.0 * self.zeta * self.omega
+        self.base_pos = base_pos
+        self.base_quat = base_quat if base_quat is not None else (1.0, 0.0, 0.0, 0.0)
+        self.flange_children = flange_children
+        self.q_d = np.zeros(6)  # joint setpoint, held over the period
+        self.asked_speed = np.zeros(6)  # |Δq|/T of the last period, rad/s
+        self.departure = 0.0  # relative departure of the last resolution step
+        self.sigma_min = 1.0  # smallest singular value of the weighted Jacobian at q_d, m
+        self._model = None
+
+    # ---- the model ------------------------------------------------------------------------------
+
+    def place(self, flange_pos, flange_rot, gravity=(0.0, 0.0, -9.81), placement=None) -> None:
+        """Mount the base for this flange start pose (:func:`base_placement`)."""
+        self.base_pos, self.base_quat = base_placement(flange_pos, flange_rot, gravity, placement)
+
+    def mjcf(self) -> tuple[str, str]:
+        """(bodies for ``<worldbody>``, motors for ``<actuator>``); the flange is body ``flange``."""
+        pos = self.base_pos if self.base_pos is not None else (0.0, 0.0, 0.0)
+        return model_figures.arm_mjcf(pos, self.base_quat, self.flange_children)
+
+    def _bind(self, model, data) -> None:
+        """Look up the arm's addresses in the compiled model; make a scratch data for kinematics."""
+        joints = [model.joint(name) for name in JOINT_NAMES]
+        self._qadr = np.array([int(model.jnt_qposadr[j.id]) for j in joints])
+        self._dadr = np.array([int(model.jnt_dofadr[j.id]) for j in joints])
+        self._act = np.array([model.actuator(f"ur5e_motor{i + 1}").id for i in range(6)])
+        self._flange = model.body("flange").id
+        self._base = model.body("ur5e_base").id
+        self._model = model
+        self._kin = mujoco.MjData(model)
+        self._jacp = np.zeros((3, model.nv))
+        self._jacr = np.zeros((3, model.nv))
+        self._jsub = np.zeros((3, model.nv))
+        self._acc = np.zeros(model.nv)
+        self._res = np.zeros(model.nv)
+        self._weights = np.array([1.0, 1.0, 1.0, ROTATION_LENGTH, ROTATION_LENGTH, ROTATION_LENGTH])
+        self._gravity = np.array(model.opt.gravity, dtype=float)
+        self._subtree_mass = float(model.body_subtreemass[self._base])
+
+    def base_pose(self, data) -> tuple[np.ndarray, np.ndarray]:
+        """``(p_WB, R_WB)``: the base frame in W."""
+        return data.xpos[self._base].copy(), data.xmat[self._base].reshape(3, 3).copy()
+
+    def shoulder_centre(self, data) -> np.ndarray:
+        """The shoulder centre in W: DH frame 1's origin, ``d1`` above the base."""
+        p, R = self.base_pose(data)
+        return p + R[:, 2] * model_figures.D[0]
+
+    # ---- start -----------------------------------------------------------------------------------
+
+    def start(self, model, data, flange_pos, flange_rot) -> None:
+        """Put the arm at rest with its flange at ``flange_pos`` (m) / ``flange_rot`` (3x3) in W."""
+        self._bind(model, data)
+        mujoco.mj_kinematics(model, data)
+        p_WB, R_WB = self.base_pose(data)
+        target = np.eye(4)
+        target[:3, :3] = R_WB.T @ np.asarray(flange_rot, dtype=float).reshape(3, 3)
+        target[:3, 3] = R_WB.T @ (np.asarray(flange_pos, dtype=float) - p_WB)
+        q = solve_ik(target)
+        if q is None:
+            raise ValueError("the UR5e cannot put its flange at the start pose the world asks for "
+                             f"({np.linalg.norm(target[:3, 3]):.3f} m from its base)")
+        data.qpos[self._qadr] = q
+        data.qvel[self._dadr] = 0.0
+        mujoco.mj_forward(model, data)
+        self.q_d = q.copy()
+        self.asked_speed = np.zeros(6)
+        self.departure = 0.0
+        self.p_d = data.xpos[self._flange].copy()
+        self.R_d = data.xmat[self._flange].reshape(3, 3).copy()
+        self._kin.qpos[:] = data.qpos
+        # the independent servo's gains: the mass matrix's diagonal at the start pose, wrist
+        # and tool included (they move with the arm)
+        full = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, full)
+        self.inertia_nominal = full[self._dadr, self._dadr].copy()
+        self._sigma(self._jacobian(self.q_d)[0])
+
+    # ---- Fig. 8: resolution ------------------------------------------------------------------------
+
+    def _jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """MuJoCo's flange Jacobian (6x6, [linear; angular], W axes) and flange pose at ``q``."""
+        kin, m = self._kin, self._model
+        kin.qpos[self._qadr] = q
+        mujoco.mj_kinematics(m, kin)
+        mujoco.mj_comPos(m, kin)
+        mujoco.mj_jacBody(m, kin, self._jacp, self._jacr, self._flange)
+        J = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        return J, kin.xpos[self._flange].copy(), kin.xmat[self._flange].reshape(3, 3).copy()
+
+    def _sigma(self, J: np.ndarray) -> np.ndarray:
+        Jw = J * self._weights[:, None]
+        self.sigma_min = float(np.linalg.svd(Jw, compute_uv=False)[-1])
+        return Jw
+
+    def command(self, twist, period) -> None:
+        """The flange twist (6,: m/s then rad/s, W axes, at the flange origin) for the coming period."""
+        v = np.asarray(twist, dtype=float)
+        self.p_d = self.p_d + v[:3] * period
+        self.R_d = _expm_so3(v[3:] * period) @ self.R_d
+        J, p, R = self._jacobian(self.q_d)
+        dx = np.concatenate([self.p_d - p, _log_so3(self.R_d @ R.T)])
+        Jw = self._sigma(J)
+        dxw = dx * self._weights
+        lam2 = 0.0
+        if self.sigma_min < DAMPING_MARGIN:
+            lam2 = (DAMPING_MAX * (1.0 - self.sigma_min / DAMPING_MARGIN)) ** 2
+        dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + lam2 * np.eye(6), dxw)
+        asked = float(np.linalg.norm(dxw))
+        self.departure = float(np.linalg.norm(Jw @ dq - dxw)) / asked if asked > _MIN_MOTION else 0.0
+        self.q_d = self.q_d + dq
+        self.asked_speed = dq / period
+
+    # ---- servo -------------------------------------------------------------------------------------
+
+    def control(self, model, data) -> None:
+        """Joint torques for the coming physics step (into the motors' ``ctrl``)."""
+        dadr = self._dadr
+        q, qd = data.qpos[self._qadr], data.qvel[dadr]
+        acc = self.kp * (self.q_d - q) - self.kd * qd
+        if self.servo == "computed_torque":
+            self._acc[:] = data.qacc  # the wrist's dofs keep their last accelerations
+            self._acc[dadr] = acc
+            mujoco.mj_mulM(model, data, self._res, self._acc)
+            tau = self._res[dadr] + data.qfrc_bias[dadr]
+        else:
+            tau = self.inertia_nominal * acc + self.gravity_torque(model, data)
+        tau = tau - data.qfrc_constraint[dadr] - data.qfrc_passive[dadr]
+        data.ctrl[self._act] = tau
+
+    def gravity_torque(self, model, data) -> np.ndarray:
+        """The joint torques that hold up everything the arm carries (its links, wrist and tool)."""
+        mujoco.mj_jacSubtreeCom(model, data, self._jsub, self._base)
+        return -self._subtree_mass * (self._jsub[:, self._dadr].T @ self._gravity)
+
+    # ---- supervision -------------------------------------------------------------------------------
+
+    def check(self, model, data) -> Optional[tuple[str, str]]:
+        """The first supervision fault after a period as ``(kind, message)``, or None."""
+        q, qd = data.qpos[self._qadr], data.qvel[self._dadr]
+        for i in range(6):
+            worst = self.q_d[i] if abs(self.q_d[i]) >= abs(q[i]) else q[i]
+            if abs(worst) > JOINT_RANGE:
+                return ("joint limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(worst):.1f}°, "
+                                       f"beyond its ±{math.degrees(JOINT_RANGE):.0f}° range")
+        for i in range(6):
+            speed = max(abs(self.asked_speed[i]), abs(qd[i]))
+            if speed > JOINT_SPEED[i]:
+                return ("joint speed limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(speed):.0f}°/s, "
+                                             f"over its {math.degrees(JOINT_SPEED[i]):.0f}°/s")
+        if self.sigma_min < SINGULAR_FLOOR or self.departure > DEPARTURE_TOLERANCE:
+            return ("singularity", self._singular_message())
+        shoulder = self.shoulder_centre(data)
+        for what, point in (("flange", data.xpos[self._flange]), ("flange setpoint", self.p_d)):
+            distance = float(np.linalg.norm(point - shoulder))
+            if distance > REACH:
+                return ("reach", f"the {what} is {distance * 1e3:.0f} mm from the shoulder (q2), "
+                                 f"beyond the arm's {REACH * 1e3:.0f} mm reach")
+        return None
+
+    def _singular_message(self) -> str:
+        factors = singularity_factors(self.q_d)
+        which = min(factors, key=factors.get)
+        degrees = {f"q{i + 1}": math.degrees(self.q_d[i]) for i in range(6)}
+        how = (f"the damped motion departs from the asked one by {self.departure:.0%}"
+               if self.departure > DEPARTURE_TOLERANCE else
+               f"manipulability {self.sigma_min * 1e3:.1f} mm, under {SINGULAR_FLOOR * 1e3:.0f} mm")
+        return f"near a singularity of {_SINGULAR_WORDS[which].format(**degrees)} ({how})"
+
+    def joints(self, data) -> tuple:
+        """Joint angles q1..q6 (rad)."""
+        return tuple(float(v) for v in data.qpos[self._qadr])
+
+
+# ---- inverse kinematics at the start ------------------------------------------------------------
+
+def _dh_jacobian(q) -> tuple[np.ndarray, np.ndarray]:
+    """Base-frame flange Jacobian from the DH frames (for the start's IK only) and the flange pose."""
+    frames = model_figures.dh_frames(q)
+    p = frames[-1][:3, 3]
+    J = np.zeros((6, 6))
+    for i in range(6):
+        z, o = frames[i][:3, 2], frames[i][:3, 3]
+        J[:3, i] = np.cross(z, p - o)
+        J[3:, i] = z
+    return J, frames[-1]
+
+
+def _elbow_up(q) -> bool:
+    """The elbow (DH frame 2's origin) above the line from the shoulder to wrist 1."""
+    frames = model_figures.dh_frames(q)
+    shoulder, elbow, wrist = frames[1][:3, 3], frames[2][:3, 3], frames[3][:3, 3]
+    t = np.dot(elbow - shoulder, wrist - shoulder) / max(np.dot(wrist - shoulder, wrist - shoulder), 1e-12)
+    return bool((elbow - (shoulder + t * (wrist - shoulder)))[2] > 0)
+
+
+def _newton(target: np.ndarray, q: np.ndarray, iterations: int = 60) -> Optional[np.ndarray]:
+    q = q.copy()
+    for _ in range(iterations):
+        J, T = _dh_jacobian(q)
+        err = np.concatenate([target[:3, 3] - T[:3, 3], _log_so3(target[:3, :3] @ T[:3, :3].T)])
+        if np.linalg.norm(err) < 1e-11:
+            return q
+        step = J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err)
+        q = q + np.clip(step, -0.5, 0.5)
+    return None
+
+
+def solve_ik(target: np.ndarray) -> Optional[np.ndarray]:
+    """Joint angles putting the flange at ``target`` (4x4, base frame): elbow up, far from singularities.
+
+    Newton iterations from a few elbow-up, tool-down seeds around the target's bearing; of the
+    solutions found, the elbow-up one with the largest smallest singularity factor, angles
+    wrapped into ±180°.
+    """
+    bearing = math.atan2(target[1, 3], target[0, 3])
+    best, best_score = None, -1.0
+    for dq1 in (0.0, -0.3, 0.3):
+        for q2 in (-0.6, -1.2, -1.8):
+            for q3 in (0.9, 1.6, 2.3):
+                # q2 + q3 + q4 = -90° and q5 = -90° point the flange down, as the arm is mounted
+                seed = np.array([bearing + math.pi + dq1, q2, q3, -math.pi / 2 - q2 - q3, -math.pi / 2, 0.0])
+                q = _newton(target, seed)
+                if q is None:
+                    continue
+                q = (q + math.pi) % (2 * math.pi) - math.pi
+                if not _elbow_up(q):
+                    continue
+                score = min(singularity_factors(q).values())
+                if score > best_score:
+                    best, best_score = q, score
+        if best_score > 0.3:
+            break
+    return best
+
+
+# ---- a bench of its own: the arm with a compliant wrist, without the MuJoCo world ---------------
+# The coupling figure, the tests and the benchmark drive the arm here: the same driver, a wrist of
+# six springs (slides and hinges along the flange axes, a tool of 0.3 kg below), optionally the
+# tool held by the world (a weld), so that the wrist's deflection is the force reading.
+
+BENCH_COMPLIANCE = (0.32e-3, 0.32e-3, 0.32e-3, 0.02, 0.02, 0.1)  # m/N and rad/(N·m): contour3d's
+BENCH_TIMESTEP = 0.001  # s
+_WRIST_AXES = ("1 0 0", "0 1 0", "0 0 1")
+
+
+def _bench_wrist(compliance, tool_mass: float = 0.3) -> str:
+    joints = []
+    for i in range(6):
+        kind, axis = ("slide", _WRIST_AXES[i]) if i < 3 else ("hinge", _WRIST_AXES[i - 3])
+        k = 1.0 / compliance[i]
+        # damping: a tenth of critical on the tool's mass / inertia, as a real wrist has some
+        inertia = tool_mass if i < 3 else 2e-4
+        joints.append(f'<joint name="wrist_{i}" type="{kind}" axis="{axis}" stiffness="{k:.9g}" '
+                      f'damping="{0.2 * math.sqrt(k * inertia):.9g}"/>')
+    return (f'<body name="tool" pos="0 0 0">{"".join(joints)}'
+            f'<inertial pos="0 0 0.02" mass="{tool_mass}" diaginertia="2e-4 2e-4 2e-4"/>'
+            '<geom type="sphere" size="0.01" pos="0 0 0.04" contype="0" conaffinity="0"/></body>')
+
+
+class ArmBench:
+    """The arm on a mount, a compliant wrist and tool at its flange, gravity along -z.
+
+    ``flange_pos``/``flange_rot``: the flange's start pose (W); ``held``: the tool welded to the
+    world where it starts (six-direction contact through the wrist's compliance). ``step_period``
+    runs one control period: the driver's command, then its servo at every physics step.
+    """
+
+    def __init__(self, servo: str = "computed_torque", flange_pos=(0.0, 0.0, 0.3), flange_rot=None,
+                 omega: float = 11.0, zeta: float = 0.75, rate: float = 100.0, held: bool = False,
+                 wrist: bool = True, placement=None, compliance=BENCH_COMPLIANCE):
+        R = np.diag([1.0, -1.0, -1.0]) if flange_rot is None else np.asarray(flange_rot, dtype=float)
+        self.driver = Ur5eDriver(omega=omega, zeta=zeta, servo=servo,
+                                 flange_children=_bench_wrist(compliance) if wrist else "")
+        self.driver.place(flange_pos, R, placement=placement)
+        bodies, motors = self.driver.mjcf()
+        held = held and wrist
+        anchor = '<body name="anchor" mocap="true"/>' if held else ""
+        weld = ('<equality><weld body1="anchor" body2="tool" relpose="0 0 0 1 0 0 0" solref="0.005 1"/>'
+                '</equality>') if held else ""
+        xml = (f'<mujoco><option timestep="{BENCH_TIMESTEP}" integrator="implicitfast"/>'
+               f'<worldbody>{bodies}{anchor}</worldbody><actuator>{motors}</actuator>{weld}</mujoco>')
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.data = mujoco.MjData(self.model)
+        self.compliance = np.array(compliance)
+        self.period = 1.0 / rate
+        self.substeps = max(1, round(self.period / BENCH_TIMESTEP))
+        self.driver.start(self.model, self.data, np.asarray(flange_pos, dtype=float), R)
+        if held:  # the anchor where the tool starts: the weld holds it there
+            m, d = self.model, self.data
+            tool = m.body("tool").id
+            d.mocap_pos[0] = d.xpos[tool]
+            mujoco.mju_mat2Quat(d.mocap_quat[0], d.xmat[tool])
+            mujoco.mj_forward(m, d)
+        self._wdof = np.array([self.model.jnt_dofadr[self.model.joint(f"wrist_{i}").id] for i in range(6)]) \
+            if wrist else None
+        self.time = 0.0
+
+    def step_period(self, twist=None) -> None:
+        """One control period: command the flange twist (W, zero if None), servo, physics."""
+        driver, m, d = self.driver, self.model, self.data
+        driver.command(np.zeros(6) if twist is None else twist, self.period)
+        for _ in range(self.substeps):
+            driver.control(m, d)
+            mujoco.mj_step(m, d)
+        self.time += self.period
+
+    def wrench(self) -> np.ndarray:
+        """The force the tool exerts on what holds it, in flange axes (N, N·m): the wrist's springs."""
+        return -self.data.qpos[self.model.jnt_qposadr[[self.model.joint(f"wrist_{i}").id for i in range(6)]]] \
+            / self.compliance
+
+    def flange(self) -> tuple[np.ndarray, np.ndarray]:
+        f = self.driver._flange
+        return self.data.xpos[f].copy(), self.data.xmat[f].reshape(3, 3).copy()
+
+
+# ---- the coupling figure (issue 10): how well do the joint servos decouple the task directions? ----
+
+#: flange start poses of the coupling figure (m, in the arm's base frame, flange pointing down): near
+#: the middle of contour3d's path, at its far corner, and close to the base
+COUPLING_POSES = ((-0.45, -0.25, 0.15), (-0.62, 0.05, 0.10), (-0.30, -0.30, 0.25))
+COUPLING_STEP = 10.0  # N: the force step; moments are compared with it times 0.1 m
+_MOMENT_ARM = 0.1  # m
+
+
+def force_step(servo: str, flange_pos, direction: int = 1, duration: float = 1.0, rate: float = 100.0,
+               step: float = COUPLING_STEP) -> dict:
+    """A force step in one direction of the flange frame, the tool held by the world.
+
+    The six directions are force-controlled with the paper's PI (eq. 11, kp 1, ki 11 /s, in the
+    velocity form of docs/laws.md), normalised by the wrist's compliance; setpoint ``step`` N in
+    ``direction`` (0..2 = x, y, z) and zero in the others. Returns the readings' trace and the
+    largest response of each of the other five relative to the step (moments over ``step`` ×
+    0.1 m).
+    """
+    R_WF = np.diag([1.0, -1.0, -1.0])
+    bench = ArmBench(servo=servo, flange_pos=flange_pos, flange_rot=R_WF, rate=rate, held=True)
+    T, c = bench.period, bench.compliance
+    kp, ki = 1.0, 11.0
+    setpoint = np.zeros(6)
+    setpoint[direction] = step
+    tare = bench.wrench()  # the tool's weight on the wrist: the resting reading is zero
+    previous = np.zeros(6)
+    readings = []
+    for _ in range(int(round(duration / T))):
+        F = bench.wrench() - tare
+        v_F = c * (-kp * (F - previous) / T + ki * (setpoint - F))
+        previous = F
+        _, R = bench.flange()
+        bench.step_period(np.concatenate([R @ v_F[:3], R @ v_F[3:]]))
+        readings.append(F)
+    readings = np.array(readings)
+    scale = np.array([step] * 3 + [step * _MOMENT_ARM] * 3)
+    others = [i for i in range(6) if i != direction]
+    response = np.abs(readings[:, others]).max(axis=0) / scale[others]
+    return {"readings": readings, "final": readings[-1, direction], "coupling": float(response.max()),
+            "by_direction": dict(zip(("fx", "fy", "fz", "mx", "my", "mz"), [None] * 6)) | {
+                ("fx", "fy", "fz", "mx", "my", "mz")[i]: float(r) for i, r in zip(others, response)}}
+
+
+def coupling_figure(poses=COUPLING_POSES, directions=(0, 1, 2), duration: float = 1.0) -> dict:
+    """The coupling figure: for each servo, the largest response of the other five readings to a
+    force step in one direction (fraction of the step), over ``poses`` and ``directions``.
+
+    Returns ``{servo: {"coupling": worst, "pose": ..., "direction": ..., "runs": [...]}}``; the
+    poses are flange positions in the arm's base frame (the base stands at the origin).
+    """
+    out = {}
+    for servo in ("computed_torque", "independent"):
+        runs = []
+        for pose in poses:
+            for direction in directions:
+                result = force_step(servo, pose, direction, duration)
+                runs.append({"pose": tuple(pose), "direction": "xyz"[direction],
+                             "coupling": result["coupling"], "final": result["final"]})
+        worst = max(runs, key=lambda r: r["coupling"])
+        out[servo] = {"coupling": worst["coupling"], "pose": worst["pose"], "direction": worst["direction"],
+                      "runs": runs}
+    return out
