@@ -43,6 +43,9 @@ def _world(plan, backend=None, base_dir: Optional[str] = None):
 def plot_run(result, path: str, plan=None, *, backend=None, base_dir: Optional[str] = None,
              title: Optional[str] = None) -> str:
     """Write a PNG of ``result`` (a RunResult) to ``path``; returns the path."""
+    if getattr(result.trace, "spatial", False):  # six directions: plot3d.py draws those
+        from .plot3d import plot_spatial_run
+        return plot_spatial_run(result, path, plan, backend=backend, title=title)
     import matplotlib
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
