@@ -792,30 +792,52 @@ class Lowerer:
 
     # ---- move analysis: warnings and move-level predictions ------------------------------------
 
+    def _limit_words(self, kind: str, value: float, unit: str) -> str:
+        """`the robot's force limit (60 N)`, or `the default force limit of 200 N (...)` when
+        the program gives none and so relies on plan.DEFAULT_LIMITS."""
+        if self.robot.limits.get(kind) is None:
+            return f"the default {kind} limit of {value:g} {unit} (the robot block sets no `limit {kind}`)"
+        named = "velocity limit" if kind == "velocity" else "limit"  # the setpoint names its kind
+        return f"the robot's {named} ({value:g} {unit})"
+
+    def _limit_hint(self, kind: str) -> str:
+        if self.robot.limits.get(kind) is None:
+            return f"lower the setpoint, or give the robot block a `limit {kind}` of its own"
+        return "lower the setpoint or raise the limit"
+
     def _analyse_move(self, node: ast.MoveStmt, move: MovePlan, written: dict[str, ast.Node]) -> None:
         warnings: list[Warning_] = list(self._move_warnings)
         steady = self._steady
-        limits = self.robot.limits
+        limits = self.robot.supervision_limits()  # the defaults where the program gives none
         velocity_dirs = [d for d in move.directions.values() if d.mode == "velocity" and not d.rotational]
         moving = [d for d in velocity_dirs if d.setpoint or d.setpoint_expr is not None or steady.get(d.name)]
         for name, d in move.directions.items():
             source = written[name]
+            vmax = limits.get("velocity")
+            if d.mode == "velocity" and not d.rotational and vmax is not None:
+                peak = max(abs(d.setpoint or 0.0), abs(steady.get(name, 0.0) or 0.0))
+                if peak > vmax:
+                    warnings.append(self._warning(
+                        source.value, f"the velocity setpoint of `{name}` ({peak:g} mm/s) is above "
+                                      f"{self._limit_words('velocity', vmax, 'mm/s')}: supervision "
+                                      "will stop the robot", self._limit_hint("velocity")))
             if d.mode == "force":
                 f_d = steady.get(name, d.setpoint or 0.0)
                 peak = max(abs(f_d), abs(d.setpoint or 0.0))
-                limit = limits.get("torque" if d.rotational else "force")
+                kind = "torque" if d.rotational else "force"
+                limit = limits.get(kind)
                 unit = "N*mm" if d.rotational else "N"
                 if limit is not None and peak > limit:
                     warnings.append(self._warning(
-                        source.value, f"the {'torque' if d.rotational else 'force'} setpoint of `{name}` "
-                                      f"({peak:g} {unit}) is above the robot's limit ({limit:g} {unit}): "
-                                      "supervision will stop the robot", "lower the setpoint or raise the limit"))
+                        source.value, f"the {kind} setpoint of `{name}` "
+                                      f"({peak:g} {unit}) is above {self._limit_words(kind, limit, unit)}: "
+                                      "supervision will stop the robot", self._limit_hint(kind)))
                 vlimit = limits.get("angular_velocity" if d.rotational else "velocity")
                 if vlimit is not None and d.approach_speed is not None and abs(d.approach_speed) > vlimit:
                     vunit = "rad/s" if d.rotational else "mm/s"
                     warnings.append(self._warning(
                         source, f"the approach speed of `{name}` (K_vx·F_d = {abs(d.approach_speed):.3g} {vunit}, "
-                                f"eq. 15) is above the robot's velocity limit ({vlimit:g} {vunit})",
+                                f"eq. 15) is above {self._limit_words('velocity', vlimit, vunit)}",
                         (f"lower the force, or slow the law (e.g. `using {d.law.type}(speed = "
                          f"{max(1, math.floor(100 * vlimit / abs(d.approach_speed)))} %)`)") if d.law.designed else
                         f"lower the force or the integral gain (K_vx = c·ki) by "

@@ -209,6 +209,12 @@ class MovePlan:
         return out
 
 
+#: Supervision limits every robot has when its `robot` block gives none of that kind (canonical
+#: units: N, N*mm, mm/s). A velocity move into a wall with no limit used to press 28,000 N and
+#: end `done`; with these a run stops safely instead. Override with `limit force|torque|velocity`.
+DEFAULT_LIMITS: dict[str, float] = {"force": 200.0, "torque": 20000.0, "velocity": 500.0}
+
+
 @dataclass
 class RobotPlan:
     """The robot model: identified position loop, passive compliance, rate, sensor, limits.
@@ -234,6 +240,14 @@ class RobotPlan:
     @property
     def period(self) -> float:
         return 1.0 / self.rate
+
+    def supervision_limits(self) -> dict[str, float]:
+        """The limits supervision enforces: the program's, and :data:`DEFAULT_LIMITS` for the
+        kinds it leaves out (``limits`` itself keeps only what the program wrote)."""
+        out = {k: v for k, v in self.limits.items() if v is not None}
+        for kind, value in DEFAULT_LIMITS.items():
+            out.setdefault(kind, value)
+        return out
 
     def to_json(self) -> dict:
         out = {"omega": self.omega, "zeta": self.zeta, "compliance": dict(self.compliance),

@@ -188,7 +188,7 @@ class _Runner:
         self.period = float(getattr(backend, "period", 0.0) or plan.robot.period)
         self.trace = TraceWriter(trace_path, self.SPACE.trace_columns)
         self.carry = carry
-        self.limits = Limits(plan.robot.limits)
+        self.limits = Limits(_supervision_limits(plan.robot))
         self.delay = int(delay or 0)
         self.watchdog = Watchdog(default_watchdog(self.period) if watchdog is None else watchdog)
         self.ctrl_c = CtrlC()
@@ -564,6 +564,12 @@ class _Runner:
             return track
         raise CtlRuntimeError(Diagnostic(f"unknown mode {plan.mode!r} for `{d}`", move.line,
                                          move.col, self.plan.source))
+
+
+def _supervision_limits(robot) -> dict:
+    """The program's limits with the defaults for the kinds it leaves out (plan.DEFAULT_LIMITS)."""
+    method = getattr(robot, "supervision_limits", None)
+    return method() if callable(method) else dict(robot.limits or {})
 
 
 def _uses(move, quantity: str) -> bool:
