@@ -36,7 +36,8 @@ does after the external loops:
 3. **supervision** (:meth:`Ur5eDriver.check`, after each period): joint range (±360°), joint
    speed (180°/s), nearness to a singularity (the smallest singular value of the weighted
    Jacobian below a floor, or the damped solution departing from the asked motion by more than
-   :data:`DEPARTURE_TOLERANCE`), flange outside the reach (850 mm from the shoulder). Each is a
+   :data:`DEPARTURE_TOLERANCE`), flange outside the reach (850 mm from the shoulder), an arm link
+   touching the world (its contact force would otherwise be fed forward like the tool's). Each is a
    ``(kind, message)`` naming the joint; the backend raises :class:`BackendFault`.
 
 Torques go to the arm through its six motor actuators (``ctrl``). Nothing here picks the
@@ -56,16 +57,18 @@ import mujoco
 import numpy as np
 
 from . import ur5e_model as model_figures
+from .base import BackendError
 from .ur5e_model import JOINT_NAMES, JOINT_RANGE, JOINT_SPEED, JOINT_TITLES, REACH
 
-__all__ = ["Ur5eDriver", "base_placement", "BASE_IN_START", "DEPARTURE_TOLERANCE", "SINGULAR_FLOOR",
+__all__ = ["Ur5eDriver", "base_placement", "BASE_IN_WORLD", "DEPARTURE_TOLERANCE", "SINGULAR_FLOOR",
            "ROTATION_LENGTH", "singularity_factors"]
 
-#: where the arm's base (DH frame 0) sits relative to the flange's start pose, in m: along the
-#: flange's start x and y axes projected on the horizontal, and below the flange (``drop``).
-#: Chosen for the contour3d S-edge (it lies in +x 0..280 mm, +y 0..490 mm of the tool's start);
-#: wall3d and insertion3d move only near the start. See :func:`base_placement`.
-BASE_IN_START = {"x": 0.62, "y": 0.245, "drop": 0.16}
+#: where the arm's base (DH frame 0) stands in the MuJoCo world's frame W (the tool's start
+#: frame, +z down towards the table), m: on the table, on the open side of contour3d's S-edge
+#: (the edge lies in x 0..280 mm, y 0..490 mm; the base faces it from x = 550 mm, half way up
+#: y), so the whole path stays 0.31-0.61 m from the base axis, the elbow bent and the wrist
+#: clear of the base axis. wall3d and insertion3d move only near the start, 0.6 m away.
+BASE_IN_WORLD = (0.55, 0.245, 0.0075)
 
 #: rotation rows of the Jacobian are weighted by this length (m per rad), so that translation and
 #: rotation errors compare: 1 degree of flange rotation counts like 1.7 mm
@@ -113,32 +116,19 @@ def _quat_from_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
     return tuple(float(v) for v in q)
 
 
-def base_placement(flange_pos, flange_rot, gravity=(0.0, 0.0, -9.81), placement=None):
-    """Where to mount the arm for a flange start pose: ``(base_pos, base_quat)`` in W.
-
-    The base stands upright (its z against gravity), ``placement["drop"]`` below the flange's
-    start, offset by ``placement["x"]``, ``["y"]`` along the flange's start x and y axes (made
-    horizontal), with its x axis pointing back at the flange. Defaults: :data:`BASE_IN_START`.
-    """
-    placement = {**BASE_IN_START, **(placement or {})}
+def base_placement(base_pos=BASE_IN_WORLD, gravity=(0.0, 0.0, 9.81), facing=(0.0, 0.0, 0.0)):
+    """The base's pose ``(base_pos, base_quat)`` in W: upright (its z against ``gravity``), its
+    x axis pointing horizontally at ``facing`` (the tool's start, W's origin, by default)."""
     up = -np.asarray(gravity, dtype=float)
     up = up / np.linalg.norm(up) if np.linalg.norm(up) > 0 else np.array([0.0, 0.0, 1.0])
-    R = np.asarray(flange_rot, dtype=float).reshape(3, 3)
-
-    def horizontal(v: np.ndarray) -> np.ndarray:
-        h = v - up * float(v @ up)
-        n = np.linalg.norm(h)
-        return h / n if n > 1e-9 else h
-
-    ex, ey = horizontal(R[:, 0]), horizontal(R[:, 1])
-    p = np.asarray(flange_pos, dtype=float)
-    base = p + placement["x"] * ex + placement["y"] * ey - placement["drop"] * up
-    toward = horizontal(p - base)
-    if np.linalg.norm(toward) < 1e-9:
-        toward = ex
-    side = np.cross(up, toward)
-    R_WB = np.column_stack([toward, side, up])
-    return tuple(float(v) for v in base), _quat_from_matrix(R_WB)
+    p = np.asarray(base_pos, dtype=float)
+    toward = np.asarray(facing, dtype=float) - p
+    toward = toward - up * float(toward @ up)
+    if np.linalg.norm(toward) < 1e-9:  # facing straight up or down: any horizontal x will do
+        toward = np.cross(up, [1.0, 0.0, 0.0]) if abs(up[0]) < 0.9 else np.cross(up, [0.0, 1.0, 0.0])
+    toward = toward / np.linalg.norm(toward)
+    R_WB = np.column_stack([toward, np.cross(up, toward), up])
+    return tuple(float(v) for v in p), _quat_from_matrix(R_WB)
 
 
 def singularity_factors(q) -> dict[str, float]:
@@ -163,8 +153,8 @@ class Ur5eDriver:
     """The UR5e as the MuJoCo backend's flange driver (see the module docstring).
 
     ``robot`` is the plan's RobotPlan (``omega``, ``zeta``, ``servo``); keyword arguments override
-    it for tests and benchmarks. ``base_pos``/``base_quat`` place the base in W; without them
-    :meth:`place` (from the flange's start pose) must be called before :meth:`mjcf`.
+    it for tests and benchmarks. ``base_pos``/``base_quat`` place the base in W (default
+    :func:`base_placement`: :data:`BASE_IN_WORLD`, upright in the backend's +z gravity).
     """
 
     name = "ur5e"
@@ -178,8 +168,11 @@ class Ur5eDriver:
             raise ValueError(f"unknown servo `{self.servo}` (computed_torque or independent)")
         self.kp = self.omega ** 2
         self.kd = 2.0 * self.zeta * self.omega
-        self.base_pos = base_pos
-        self.base_quat = base_quat if base_quat is not None else (1.0, 0.0, 0.0, 0.0)
+        if base_pos is None:
+            base_pos, default_quat = base_placement()
+            base_quat = default_quat if base_quat is None else base_quat
+        self.base_pos = tuple(base_pos)
+        self.base_quat = tuple(base_quat) if base_quat is not None else (1.0, 0.0, 0.0, 0.0)
         self.flange_children = flange_children
         self.q_d = np.zeros(6)  # joint setpoint, held over the period
         self.asked_speed = np.zeros(6)  # |Δq|/T of the last period, rad/s
@@ -189,14 +182,9 @@ class Ur5eDriver:
 
     # ---- the model ------------------------------------------------------------------------------
 
-    def place(self, flange_pos, flange_rot, gravity=(0.0, 0.0, -9.81), placement=None) -> None:
-        """Mount the base for this flange start pose (:func:`base_placement`)."""
-        self.base_pos, self.base_quat = base_placement(flange_pos, flange_rot, gravity, placement)
-
     def mjcf(self) -> tuple[str, str]:
         """(bodies for ``<worldbody>``, motors for ``<actuator>``); the flange is body ``flange``."""
-        pos = self.base_pos if self.base_pos is not None else (0.0, 0.0, 0.0)
-        return model_figures.arm_mjcf(pos, self.base_quat, self.flange_children)
+        return model_figures.arm_mjcf(self.base_pos, self.base_quat, self.flange_children)
 
     def _bind(self, model, data) -> None:
         """Look up the arm's addresses in the compiled model; make a scratch data for kinematics."""
@@ -216,6 +204,8 @@ class Ur5eDriver:
         self._weights = np.array([1.0, 1.0, 1.0, ROTATION_LENGTH, ROTATION_LENGTH, ROTATION_LENGTH])
         self._gravity = np.array(model.opt.gravity, dtype=float)
         self._subtree_mass = float(model.body_subtreemass[self._base])
+        arm_bodies = {model.body(name).id for name in model_figures.BODY_NAMES}
+        self._arm_geoms = np.array([g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in arm_bodies])
 
     def base_pose(self, data) -> tuple[np.ndarray, np.ndarray]:
         """``(p_WB, R_WB)``: the base frame in W."""
@@ -238,7 +228,7 @@ class Ur5eDriver:
         target[:3, 3] = R_WB.T @ (np.asarray(flange_pos, dtype=float) - p_WB)
         q = solve_ik(target)
         if q is None:
-            raise ValueError("the UR5e cannot put its flange at the start pose the world asks for "
+            raise BackendError("the UR5e cannot put its flange at the start pose the world asks for "
                              f"({np.linalg.norm(target[:3, 3]):.3f} m from its base)")
         data.qpos[self._qadr] = q
         data.qvel[self._dadr] = 0.0
@@ -330,12 +320,29 @@ class Ur5eDriver:
                                              f"over its {math.degrees(JOINT_SPEED[i]):.0f}°/s")
         if self.sigma_min < SINGULAR_FLOOR or self.departure > DEPARTURE_TOLERANCE:
             return ("singularity", self._singular_message())
+        touching = self._collision(model, data)
+        if touching:
+            return ("collision", touching)
         shoulder = self.shoulder_centre(data)
         for what, point in (("flange", data.xpos[self._flange]), ("flange setpoint", self.p_d)):
             distance = float(np.linalg.norm(point - shoulder))
             if distance > REACH:
                 return ("reach", f"the {what} is {distance * 1e3:.0f} mm from the shoulder (q2), "
                                  f"beyond the arm's {REACH * 1e3:.0f} mm reach")
+        return None
+
+    def _collision(self, model, data) -> Optional[str]:
+        """A contact of an arm link with the world, as a message naming the link's joint."""
+        if data.ncon == 0 or self._arm_geoms.size == 0:
+            return None
+        pairs = data.contact.geom[:data.ncon]
+        hit = np.isin(pairs, self._arm_geoms)
+        for row in np.flatnonzero(hit.any(axis=1)):
+            mine, other = (pairs[row, 0], pairs[row, 1]) if hit[row, 0] else (pairs[row, 1], pairs[row, 0])
+            link = model_figures.BODY_NAMES.index(model.body(int(model.geom_bodyid[mine])).name)
+            other_name = model.geom(int(other)).name or f"geom {int(other)}"
+            return (f"link {link + 1} of the arm, moved by joint q{link + 1} ({JOINT_TITLES[link]}), "
+                    f"touches `{other_name}`")
         return None
 
     def _singular_message(self) -> str:
@@ -441,18 +448,19 @@ def _bench_wrist(compliance, tool_mass: float = 0.3) -> str:
 class ArmBench:
     """The arm on a mount, a compliant wrist and tool at its flange, gravity along -z.
 
-    ``flange_pos``/``flange_rot``: the flange's start pose (W); ``held``: the tool welded to the
+    The base stands at W's origin (W = the base frame here). ``flange_pos``/``flange_rot``: the
+    flange's start pose (default: pointing down, in front of the base); ``held``: the tool welded to the
     world where it starts (six-direction contact through the wrist's compliance). ``step_period``
     runs one control period: the driver's command, then its servo at every physics step.
     """
 
-    def __init__(self, servo: str = "computed_torque", flange_pos=(0.0, 0.0, 0.3), flange_rot=None,
+    def __init__(self, servo: str = "computed_torque", flange_pos=(-0.45, -0.25, 0.15), flange_rot=None,
                  omega: float = 11.0, zeta: float = 0.75, rate: float = 100.0, held: bool = False,
-                 wrist: bool = True, placement=None, compliance=BENCH_COMPLIANCE):
+                 wrist: bool = True, compliance=BENCH_COMPLIANCE):
         R = np.diag([1.0, -1.0, -1.0]) if flange_rot is None else np.asarray(flange_rot, dtype=float)
-        self.driver = Ur5eDriver(omega=omega, zeta=zeta, servo=servo,
+        self.driver = Ur5eDriver(omega=omega, zeta=zeta, servo=servo, base_pos=(0.0, 0.0, 0.0),
+                                 base_quat=(1.0, 0.0, 0.0, 0.0),
                                  flange_children=_bench_wrist(compliance) if wrist else "")
-        self.driver.place(flange_pos, R, placement=placement)
         bodies, motors = self.driver.mjcf()
         held = held and wrist
         anchor = '<body name="anchor" mocap="true"/>' if held else ""

@@ -20,8 +20,9 @@ wrists), which also keeps MuJoCo's mass matrix well conditioned near stretched p
 MJCF layout: the body of link i *is* DH frame i (``ur5e_link1`` ... ``ur5e_link5``, and link 6
 is the body ``flange``, DH frame 6), so the DH table reads straight off the model and the
 centres of mass go in as published. Joint i's hinge sits where frame i-1's z axis is, written in
-frame i. Collision shapes are capsules along each link; they touch the world but not each other
-(``contype=2 conaffinity=1``; the base and shoulder, which sit on the mount, have none).
+frame i. Collision shapes are capsules along each link. They carry the MuJoCo backend's tool bits
+(``contype=1 conaffinity=2``): they touch the workpieces (``2/1``) but neither each other nor the
+tool; the base and shoulder, which stand on the mount, have none.
 """
 
 from __future__ import annotations
@@ -113,7 +114,7 @@ def _capsule(i: int) -> str:
     if i == 0:  # base and shoulder turn on the mount: no collisions
         flags = 'contype="0" conaffinity="0"'
     else:
-        flags = 'contype="2" conaffinity="1"'
+        flags = 'contype="1" conaffinity="2"'
     return (f'<geom name="ur5e_link{i + 1}_geom" type="capsule" size="{_RADIUS[i]}" '
             f'fromto="{_fmt(start)} {_fmt(end)}" {flags} rgba="0.55 0.62 0.68 1"/>')
 
