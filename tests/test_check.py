@@ -132,7 +132,10 @@ def test_laws_and_their_gains():
 def test_world_parameters_and_world_files():
     for name, table in WORLDS.items():
         assert "friction" in table, name
-    ok('world "plate.toml" { anything = 3 mm, friction = 0.2 }\n' + FRAME + move())
+    ok('world "plate.toml" { friction = 0.2, velocity = 1 mm/s }\n' + FRAME + move())
+    # a world file takes what `ctl run` gives it (issue 12: `radius` passed check, run refused it)
+    record = one('world "plate.toml" { radius = 40 mm }\n' + FRAME + move())
+    assert record["message"] == "the world has no parameter `radius`"
     ok("world insertion { tilt = 2 deg, offset = 1 mm, clearance = 0.1 mm, peg_width = 30 mm, "
        "depth = 40 mm, chamfer = 1.5 mm, friction = 0.1 }")
     ok("world wall { gap = 0 mm, velocity = -2 mm/s, disturbance = 3 N, disturbance_at = 2 s }")

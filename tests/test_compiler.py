@@ -294,7 +294,8 @@ def test_ctl_compile_prints_a_table_per_move():
     assert "move 2: task follow, line 26" in out.stdout
     assert "PI kp 0.75, ki 8.3 /s" in out.stdout and "2.656 mm/(s*N)" in out.stdout
     assert "PI kp 1, ki 11 /s (designed)" in out.stdout
-    assert "arc force error 0.4706 N" in out.stdout
+    # the best prediction (the world's loop modelled tick by tick), eq. 25 beside it
+    assert "arc force error 0.543 N" in out.stdout and "v²/(r·K_f·K_tr) = 0.4706 N" in out.stdout
 
 
 def test_ctl_compile_json_and_overrides(tmp_path):

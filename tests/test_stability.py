@@ -9,6 +9,8 @@ from ctl_lang.errors import CtlSemanticError
 from ctl_lang.syntax import parse
 
 PAPER = stability.LoopModel(omega=11.0, zeta=0.75, period=1 / 50)  # no computation delay (§5)
+# what the compiler analyses by default: the same loop with the world's damper (docs/laws.md)
+DAMPED = stability.LoopModel(omega=11.0, zeta=0.75, period=1 / 50, damping=0.0056)
 
 
 def plan_of(text: str):
@@ -51,17 +53,18 @@ def test_unstable_law_is_an_error_with_its_position_and_the_largest_stable_gain(
     (diag,) = info.value.diagnostics
     assert (diag.line, diag.col) == (6, 19)  # the `using PI(...)` of line 6
     assert "unstable at 50 Hz" in diag.message and "y" in diag.message
-    margin = stability.gain_margin("PI", (1.0, 60.0), PAPER)
+    margin = stability.gain_margin("PI", (1.0, 60.0), DAMPED)
     assert f"ki {60 * margin:.4g} /s" in diag.hint and f"{margin:.0%}" in diag.hint
     assert "t.ctl:6:19" in info.value.render(text)
 
 
 def test_a_faster_rate_makes_the_same_law_stable():
     # a large proportional gain moves the setpoint by c*kp*dF per tick: too much at 50 Hz
-    text = PROGRAM.format(rate="500 Hz", law="PI(kp = 15, ki = 11 /s)", track="I")
+    # (kp 40: with the compliance's damper in the loop kp 15 is still stable at 50 Hz)
+    text = PROGRAM.format(rate="500 Hz", law="PI(kp = 40, ki = 11 /s)", track="I")
     assert plan_of(text).sequence[0].directions["y"].predictions["stability"]["stable"]
     with pytest.raises(CtlSemanticError):
-        plan_of(PROGRAM.format(rate="50 Hz", law="PI(kp = 15, ki = 11 /s)", track="I"))
+        plan_of(PROGRAM.format(rate="50 Hz", law="PI(kp = 40, ki = 11 /s)", track="I"))
 
 
 def test_nearly_unstable_is_a_warning():
@@ -75,8 +78,9 @@ def test_nearly_unstable_is_a_warning():
 
 
 def test_tracking_loops_are_checked_too():
+    # the frame's angle loop: phi += T*ki*theta, unstable beyond ki = 2/T (100 /s at 50 Hz)
     with pytest.raises(CtlSemanticError) as info:
-        plan_of(PROGRAM.format(rate="50 Hz", law="PI", track="I(ki = 40 /s)"))
+        plan_of(PROGRAM.format(rate="50 Hz", law="PI", track="I(ki = 120 /s)"))
     assert "tracking law of `az`" in info.value.diagnostics[0].message
     assert info.value.diagnostics[0].line == 7
     ok = plan_of(PROGRAM.format(rate="50 Hz", law="PI", track="I(ki = 1 /s)"))
@@ -84,7 +88,7 @@ def test_tracking_loops_are_checked_too():
 
 
 def test_all_unstable_laws_are_reported_at_once():
-    text = PROGRAM.format(rate="50 Hz", law="PI(kp = 1, ki = 60 /s)", track="I(ki = 40 /s)")
+    text = PROGRAM.format(rate="50 Hz", law="PI(kp = 1, ki = 60 /s)", track="I(ki = 120 /s)")
     with pytest.raises(CtlSemanticError) as info:
         plan_of(text)
     assert [d.line for d in info.value.diagnostics] == [6, 7]

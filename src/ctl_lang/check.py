@@ -119,6 +119,12 @@ ROBOT_CHOICES: dict[str, tuple[str, ...]] = {"arm": ("point", "ur5e"),
                                              "servo": ("computed_torque", "independent")}
 
 
+# The compliance's damping, a time constant τ in s (the sensor reads k0·(δ + τ·dδ/dt)), and the
+# computation delay from a reading to its command, in s (whole ticks: see docs/laws.md).
+ROBOT["damping"] = DURATION._replace(positive=False, nonnegative=True)
+ROBOT["delay"] = DURATION._replace(positive=False, nonnegative=True)
+
+
 def _world_wants() -> dict[str, dict[str, Want]]:
     """What each built-in world's parameters expect, from the worlds' own table.
 
@@ -562,6 +568,11 @@ class _Checker:
                     self.dim_of(item, scope)
             return
         table = WORLDS[node.name] if node.path is None else None
+        if node.path is not None and node.path.lower().endswith(".toml"):
+            # a world file takes what every world takes; its geometry (an arc's radius too) is
+            # in the file, where the compiler reads it
+            from .backends.worlds import WORLD_PARAMS
+            table = {name: WORLDS["wall"][name] for name in WORLD_PARAMS["file"]}
         owner = f"world `{node.name}`" if node.path is None else "the world"
         self._kwargs(node.params, table, scope, owner, "parameter", _world_sizes(node.name))
 
@@ -635,7 +646,8 @@ class _Checker:
 
     def visit_Setting(self, node: ast.Setting, scope) -> None:
         place = {"rate": "the control rate", "resolution": "the position resolution",
-                 "noise": "the force sensor noise"}[node.key]
+                 "noise": "the force sensor noise", "damping": "the damping of the compliance",
+                 "delay": "the computation delay"}[node.key]
         self.expect(node.value, ROBOT[node.key], scope, place)
 
     def visit_Limit(self, node: ast.Limit, scope) -> None:

@@ -37,8 +37,9 @@ What happens in one control period ``T = 1/rate`` (after ``command(twist)``, in 
 3. **Passive compliance and force sensor.** The flange is a kinematic pymunk body moved along the
    loop's trajectory (its velocity is set each substep so that it arrives). A spring-damper joins
    it to a dynamic tool body: stiffness ``k = 1/compliance`` per direction (x, y in the flange
-   axes, and az), damping 0.7 of critical, tool mass and inertia chosen so that the tool's
-   resonance (250 rad/s by default) lies far above ``wp``. The spring acts at the tool tip (the
+   axes, and az), damping ``c = k·τ`` with the robot's ``damping`` τ (5.6 ms by default: 0.7 of
+   critical with the default tool), tool mass and inertia chosen so that the tool's resonance
+   (250 rad/s by default) lies far above ``wp``. The spring acts at the tool tip (the
    compliance centre: the stylus centre, the peg's tip centre), so the tool turns about its tip.
    The force sensor reads the spring-damper wrench: the force the tool exerts on the environment,
    in world axes (+y when the tool presses a workpiece lying at +y); torque about the tool tip.
@@ -59,7 +60,8 @@ when positive) is simulated exactly in its own frame; ``workpiece_offset()`` say
 
 Units inside: mm, N, s, rad, so mass is in N·s²/mm (= 1000 kg) and inertia in N·mm·s².
 Options (constructor keywords, or ``BackendOptions.extra`` with the same names):
-``substep_rate`` (Hz, 2000), ``tool_frequency`` (rad/s, 250), ``tool_damping`` (0.7),
+``substep_rate`` (Hz, 2000), ``tool_frequency`` (rad/s, 250), ``tool_damping`` (0.7 of critical, used
+only for a robot plan without ``damping``),
 ``encoder_angle`` (rad, π/6: the encoder axes' angle to the world axes when a resolution is set),
 ``servo_rate`` (Hz, 1000: the joint servos' rate with a resolution; 0 rounds the control-rate
 setpoints, held over the period, as the exact path holds them).
@@ -340,9 +342,15 @@ class PymunkBackend:
         wt = min(float(opts["tool_frequency"]), 0.4 / self._dt)
         self._mass = max(k[0], k[1]) / wt ** 2
         self._inertia = k[2] / wt ** 2
-        zt = float(opts["tool_damping"])
-        self._c = (2 * zt * math.sqrt(k[0] * self._mass), 2 * zt * math.sqrt(k[1] * self._mass),
-                   2 * zt * math.sqrt(k[2] * self._inertia))
+        # the compliance's damping: the robot's time constant tau (robot.damping, s), the same in
+        # every direction, so the sensor reads k*(delta + tau*d(delta)/dt) as the compiler models
+        # it; a plan without one gets `tool_damping` of critical with this tool
+        tau = getattr(robot, "damping", None)
+        if tau is None:
+            tau = 2.0 * float(opts["tool_damping"]) / wt
+        if not (tau >= 0 and math.isfinite(tau)):
+            raise BackendError(f"the damping of the compliance must be >= 0 s, got {tau}")
+        self._c = (k[0] * tau, k[1] * tau, k[2] * tau)
 
     def _build_space(self, world: World, opts: dict) -> None:
         space = pymunk.Space()

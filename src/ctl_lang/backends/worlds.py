@@ -86,7 +86,8 @@ WORLD_PARAMS: dict[str, dict[str, ParamSpec]] = {
     "wall": {**_COMMON, **_MOVING,
              "gap": ParamSpec(LENGTH, 10.0, "start distance between stylus and wall (0 = touching)")},
     "contour": {**_COMMON, **_MOVING,
-                "gap": ParamSpec(LENGTH, 5.0, "start distance between stylus and edge")},
+                "gap": ParamSpec(LENGTH, 5.0, "start distance between stylus and edge"),
+                "radius": ParamSpec(LENGTH, 80.0, "radius of the three half circles of the edge")},
     "insertion": {**_COMMON,
                   "friction": ParamSpec(DIMENSIONLESS, 0.1, "Coulomb friction coefficient peg-hole"),
                   "tilt": ParamSpec(ANGLE, 0.0, "start angle of the peg against the hole axis"),
@@ -374,7 +375,10 @@ def contour(**params: float) -> ContourWorld:
     p = _resolve_params("contour", params, "contour")
     if p["gap"] < 0:
         raise WorldError(f"contour: `gap` must be >= 0 mm, got {p['gap']:g}")
-    r, straight, margin = 80.0, 200.0, 150.0
+    if not STYLUS_RADIUS < p["radius"] <= 1000.0:
+        raise WorldError(f"contour: `radius` must be more than the stylus radius ({STYLUS_RADIUS:g} mm) "
+                         f"and at most 1000 mm, got {p['radius']:g}")
+    r, straight, margin = p["radius"], 200.0, 150.0
     y0 = p["gap"] + STYLUS_RADIUS
     pieces: list[_Piece] = []
     s = 0.0

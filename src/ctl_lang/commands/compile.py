@@ -90,17 +90,44 @@ def _predictions(d) -> str:
             parts.append(f"loses contact if the workpiece recedes faster than {_g(p['contact_loss_speed'])} {speed_unit}")
         if "moving_world_force_error" in p:
             parts.append(f"force error {_g(p['moving_world_force_error'])} {force_unit} against the moving workpiece")
-        if "arc_force_error" in p:
+        if p.get("arc_force_error_model") is not None:  # the best prediction; eq. 25 is on the contour line
+            parts.append(f"arc force error {_g(p['arc_force_error_model'])} {force_unit}")
+        elif "arc_force_error" in p:
             parts.append(f"arc force error {_g(p['arc_force_error'])} {force_unit}")
         if "limit_cycle_bound" in p:
             parts.append(f"static limit cycle <= {_g(p['limit_cycle_bound'])} {force_unit}")
         if "rise_time_90" in p:
-            parts.append(f"90% rise {_g(p['rise_time_90'])} s")
+            step = f"step: 90% rise {_g(p['rise_time_90'])} s"
+            if p.get("overshoot") is not None:
+                step += f", overshoot {p['overshoot'] * 100:.3g} %"
+            if p.get("settling_time_2") is not None:
+                step += f", 2% settling {_g(p['settling_time_2'])} s"
+            parts.append(step)
     stab = p.get("stability")
     if stab:
         verdict = "stable" if stab["stable"] else "UNSTABLE"
-        parts.append(f"{verdict} (gain margin {_g(stab['gain_margin'])})")
+        text = f"{verdict} (gain margin {_g(stab['gain_margin'])}"
+        if "gain_margin_one_more_tick" in stab and d.mode == "force":
+            text += f"; {_g(stab['gain_margin_one_more_tick'])} with one more tick of delay"
+        parts.append(text + ")")
     return ", ".join(parts) or "-"
+
+
+def _contour_line(contour: dict) -> str:
+    """The contour prediction: the tick-by-tick model where there is one, else eq. (25)."""
+    where = f"on arcs of r = {_g(contour['radius'])} mm at {_g(contour['tangential_speed'])} mm/s"
+    eq25 = f"v²/(r·K_f·K_tr) = {_g(contour['arc_force_error'])} N"
+    if "peak_force_error" not in contour:
+        return (f"  contour: {where} the force error is {eq25} (eq. 25); contact is lost "
+                f"above {_g(contour['arc_contact_loss_speed'])} mm/s")
+    kinds = []
+    if contour.get("force_error_convex") is not None:
+        kinds.append(f"{_g(contour['force_error_convex'])} N convex")
+    if contour.get("force_error_concave") is not None:
+        kinds.append(f"{_g(contour['force_error_concave'])} N concave")
+    verdict = "contact is LOST" if contour["contact_lost"] else "contact is kept"
+    return (f"  contour: {where} the force error is {', '.join(kinds)}, peak {_g(contour['peak_force_error'])} N "
+            f"(modelled with the world's loop; eq. 25: {eq25}); {verdict}")
 
 
 def format_plan(plan) -> str:
@@ -129,9 +156,7 @@ def format_plan(plan) -> str:
                 lines.append(f"  {d.name}: {_predictions(d)}")
         contour = move.predictions.get("contour")
         if contour:
-            lines.append(f"  contour: on an arc of r = {_g(contour['radius'])} mm at {_g(contour['tangential_speed'])} mm/s "
-                         f"the force error is v²/(r·K_f·K_tr) = {_g(contour['arc_force_error'])} N; contact is lost "
-                         f"above {_g(contour['arc_contact_loss_speed'])} mm/s")
+            lines.append(_contour_line(contour))
         for u in move.until:
             extra = f" \"{u.message}\"" if u.message else ""
             lines.append(f"  until {u.text} => {u.outcome}{extra}")

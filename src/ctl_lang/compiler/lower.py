@@ -115,6 +115,7 @@ class Lowerer:
         self._per_direction_compliance: dict[str, float] = {}
         self._translation_compliance: Optional[float] = None
         self._delay_seconds = 0.0  # the robot's `delay`, turned into ticks once the rate is known
+        self._delay_seconds = 0.0  # the robot's `delay`, turned into ticks once the rate is known
         self.params: dict[str, ex.Value] = {}
         self._param_nodes: dict[str, ast.ParamStmt] = {}
         self.frames: dict[str, _FrameDef] = {}
@@ -374,6 +375,16 @@ class Lowerer:
             self._delay_seconds = self._number(node.value, self.params, (TIME,), "the computation delay")
             if self._delay_seconds < 0:
                 self._error(node.value, "the computation delay must be >= 0 s")
+        elif node.key == "damping":
+            damping = self._number(node.value, self.params, (TIME,), "the damping of the compliance")
+            if damping < 0:
+                self._error(node.value, "the damping of the compliance must be >= 0 s",
+                            "it is a time constant: the sensor reads k0*(delta + tau*d(delta)/dt)")
+            self.robot.damping = damping
+        elif node.key == "delay":
+            self._delay_seconds = self._number(node.value, self.params, (TIME,), "the computation delay")
+            if self._delay_seconds < 0:
+                self._error(node.value, "the computation delay must be >= 0 s")
 
     def visit_Limit(self, node: ast.Limit):
         dims = {"force": (FORCE,), "torque": (TORQUE,), "velocity": (VELOCITY, ANGULAR_VELOCITY)}[node.kind]
@@ -400,6 +411,9 @@ class Lowerer:
                     compliance[d] = self._translation_compliance
         compliance.update(self._per_direction_compliance)
         self.robot.compliance = compliance
+        # a command computed within a tick reaches the joint controllers with the next setpoint:
+        # a delay is counted in whole ticks, rounded up (docs/laws.md)
+        self.robot.delay = math.ceil(max(0.0, self._delay_seconds) * self.robot.rate - 1e-9)
         # a command computed within a tick reaches the joint controllers with the next setpoint:
         # a delay is counted in whole ticks, rounded up (docs/laws.md)
         self.robot.delay = math.ceil(max(0.0, self._delay_seconds) * self.robot.rate - 1e-9)
@@ -768,6 +782,15 @@ class Lowerer:
                 f"with that delay the largest stable gains are "
                 f"{_scaled(law, result.margin_one_more_tick).describe()}; lower the gains, or declare the "
                 "robot's real `delay`"))
+        if result.stable and result.stable_with_one_more_tick is False:
+            ticks = self.robot.delay + 1
+            self._move_warnings.append(self._warning(
+                node, f"{what} becomes unstable with one more tick of computation delay "
+                      f"({ticks} tick{'s' if ticks > 1 else ''} = {ticks * self.robot.period * 1000:.3g} ms at {rate}), "
+                      "as a real controller may have",
+                f"with that delay the largest stable gains are "
+                f"{_scaled(law, result.margin_one_more_tick).describe()}; lower the gains, or declare the "
+                "robot's real `delay`"))
 
     def visit_Until(self, node: ast.Until, scope: _Scope) -> list[UntilPlan]:
         return [self.visit(line, scope) for line in node.lines]
@@ -863,10 +886,57 @@ class Lowerer:
                                           "add an end condition, e.g. `until time > 10 s`"))
         move.warnings = _dedupe_warnings(warnings)
 
+    def _contour_arcs(self):
+        """(pieces to model, arc radius for eq. 25, stylus radius), or None: no arcs known.
+
+        The built-in contour: its edge (``radius`` parameter, 80 mm by default); a planar world
+        file: each arc it has, entered from a straight, turning towards and away from the
+        material (which side the material lies on the file does not say).
+        """
+        if self.world.path is None:
+            radius = predict.ARC_RADIUS.get(self.world.name or "")
+            if radius is None:
+                return None
+            radius = self.world.params.get("radius", radius)
+            if not radius > predict.STYLUS_RADIUS:
+                return None
+            return predict.contour_world_pieces(radius), radius, predict.STYLUS_RADIUS
+        if not self.world.path.lower().endswith(".toml") or not self._world_file_exists(self.world.path):
+            return None
+        from pathlib import Path
+        from ..errors import CtlError
+        where = Path(self.world.path)
+        if not where.is_absolute() and self.path not in ("<input>", "<stdin>", "-"):
+            where = Path(self.path).parent / where
+        try:
+            arcs, stylus = predict.world_file_arcs(str(where))
+        except (CtlError, OSError, ValueError):  # a broken file: `ctl run` says what is wrong
+            return None
+        if not arcs:
+            return None
+        pieces = []
+        for r, sweep in sorted(set(arcs)):
+            for convex in (True, False):
+                if convex or r > stylus:
+                    pieces += [predict.ContourPiece("arc", r * sweep, r, convex), predict.ContourPiece("line", 100.0)]
+        return pieces, min(r for r, _ in arcs), stylus
+
+    def _contour_model(self, f: DirectionPlan, tr: DirectionPlan, speed: float, force: float, arcs):
+        """The tick-by-tick contour model of this move (cached: ``ctl check`` runs it too)."""
+        pieces, _, stylus = arcs
+        r = self.robot
+        model = predict.ContourModel(stability.law_gains(f.law), f.compliance, stability.law_gains(tr.law),
+                                     r.omega, r.zeta, r.period, r.delay, r.damping, stylus)
+        key = ("contour", tuple(pieces), speed, force, model)
+        if key not in self._stability_cache:
+            self._stability_cache[key] = predict.contour_errors(pieces, speed, force, model)
+        return self._stability_cache[key]
+
     def _contour_prediction(self, move: MovePlan, written, warnings: list[Warning_]) -> None:
-        radius = self.world.params.get("radius", predict.ARC_RADIUS.get(self.world.name or ""))
-        if radius is None:
+        arcs = self._contour_arcs()
+        if arcs is None:
             return
+        radius = arcs[1]
         velocity = [d for d in move.directions.values() if d.mode == "velocity" and not d.rotational]
         force = [d for d in move.directions.values() if d.mode == "force" and not d.rotational and d.K_vx]
         track = [d for d in move.directions.values() if d.mode == "track" and d.K_vx]
@@ -885,7 +955,32 @@ class Lowerer:
         f.predictions["arc_force_error"] = error
         f.predictions["arc_force_error_with_lag"] = predict.arc_force_error_with_lag(
             speed, radius, f.K_vx, tr.K_vx, self.robot.omega, self.robot.zeta)
-        if error >= abs(f_d):
+        modelled = None
+        if f.name == "y" and tr.name == "az" and f.law is not None and tr.law is not None and f_d:
+            modelled = self._contour_model(f, tr, speed, abs(f_d), arcs)
+        if modelled:
+            # the world's own loop, tick by tick: lag, stylus radius, large angles, transients
+            pieces = [{"kind": p.kind, "radius": p.radius if p.kind == "arc" else None,
+                       "convex": p.convex if p.kind == "arc" else None, "force_error": round(p.mean, 4),
+                       "peak_force_error": round(p.peak, 4), "least_force": round(p.min_force, 4)}
+                      for p in modelled]
+            on_arcs = [p for p in modelled if p.kind == "arc"]
+            convex = [p.mean for p in on_arcs if p.convex]
+            concave = [p.mean for p in on_arcs if not p.convex]
+            peak = max(p.peak for p in modelled)
+            lost = min(p.min_force for p in modelled) <= 0.0
+            arc.update(pieces=pieces, force_error_convex=round(max(convex), 4) if convex else None,
+                       force_error_concave=round(min(concave), 4) if concave else None,
+                       peak_force_error=round(peak, 4), contact_lost=lost, stylus_radius=arcs[2])
+            f.predictions["arc_force_error_model"] = arc["force_error_convex"]
+            f.predictions["arc_peak_force_error"] = arc["peak_force_error"]
+            if lost:
+                warnings.append(self._warning(
+                    written[f.name], f"contact will be lost on the arcs: modelled tick by tick, the force error "
+                                     f"reaches the setpoint {abs(f_d):g} N (r = {radius:g} mm at {speed:g} mm/s; "
+                                     f"eq. 25 alone says {error:.3g} N)",
+                    "go slower, or raise the force or the gains (the tracking gain most)"))
+        elif error >= abs(f_d):
             warnings.append(self._warning(
                 written[f.name], f"contact will be lost on the arcs: the force error v²/(r·K_f·K_tr) = {error:.3g} N "
                                  f"(eq. 25, r = {radius:g} mm) is at least the setpoint {abs(f_d):g} N",

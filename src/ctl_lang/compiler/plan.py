@@ -231,6 +231,10 @@ class RobotPlan:
     limits: dict[str, Optional[float]] = field(
         default_factory=lambda: {"force": None, "torque": None, "velocity": None})
     delay: int = 0  # ticks between measurement and applied command: the stability check and execute()
+    # the compliance's damping as a time constant tau (s): the sensor reads k0*(delta + tau*d(delta)/dt)
+    # in every direction; both worlds (pymunk, MuJoCo) build it, the compiler's loop model has it.
+    # The default is the pymunk world's former fixed 0.7 of critical with its 250 rad/s tool.
+    damping: float = 0.0056
     # spatial robots (DESIGN.md §8): where the compliant wrist's centre sits relative to the tool
     # tip, in tool axes (mm; None = at the tip), and which robot drives the flange
     compliance_centre: Optional[tuple[float, float, float]] = None
@@ -252,7 +256,7 @@ class RobotPlan:
     def to_json(self) -> dict:
         out = {"omega": self.omega, "zeta": self.zeta, "compliance": dict(self.compliance),
                "rate": self.rate, "resolution": self.resolution, "noise": self.noise,
-               "limits": dict(self.limits), "delay": self.delay}
+               "limits": dict(self.limits), "delay": self.delay, "damping": self.damping}
         if len(self.compliance) == 6:  # a spatial robot
             out.update(compliance_centre=list(self.compliance_centre) if self.compliance_centre else None,
                        arm=self.arm, servo=self.servo)

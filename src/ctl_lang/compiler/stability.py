@@ -46,44 +46,95 @@ from __future__ import annotations
 import cmath
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Optional
 
-__all__ = ["LoopModel", "StabilityResult", "analyse", "closed_loop_matrix", "spectral_radius",
-           "gain_margin", "step_response", "rise_time", "NEARLY_UNSTABLE_MARGIN", "zoh_plant",
-           "closed_loop_poles"]
+__all__ = ["LoopModel", "StabilityResult", "StepMetrics", "analyse", "closed_loop_matrix",
+           "spectral_radius", "gain_margin", "step_response", "step_metrics", "rise_time",
+           "NEARLY_UNSTABLE_MARGIN", "MAX_STEP_TICKS", "zoh_plant", "closed_loop_poles"]
 
 NEARLY_UNSTABLE_MARGIN = 1.5  # gains within 2/3 of the stability limit (≈ 3.5 dB) → warning
 _MAX_MARGIN = 1000.0  # margins above this are reported as this value (practically unbounded)
+MAX_STEP_TICKS = 20000  # the step response is followed at most this long (400 s at 50 Hz)
 
 Matrix = list[list[float]]
 
 
 @dataclass(frozen=True)
 class LoopModel:
-    """The robot side of the loop: position loop (omega rad/s, zeta), period T (s), delay (ticks)."""
+    """The robot side of one loop.
+
+    ``omega`` (rad/s) and ``zeta``: the position loop h(s); ``period``: T (s); ``delay``: ticks
+    between a reading and the command computed from it; ``damping``: the compliance's damping as
+    a time constant τ (s), so that the sensor reads ``k0·(δ + τ·dδ/dt)`` (0: a pure spring);
+    ``kind``: ``force`` (the loop of a force direction) or ``track`` (the frame's orientation
+    loop of a tracking direction, which neither h(s) nor the delay enters: see the module
+    docstring).
+    """
 
     omega: float
     zeta: float
     period: float
     delay: int = 0
+    damping: float = 0.0
+    kind: str = "force"
 
 
 @dataclass(frozen=True)
 class StabilityResult:
-    """Closed-loop poles (z-plane), their largest modulus, and the gain margin of the law."""
+    """Closed-loop poles (z-plane), their largest modulus, and the gain margin of the law.
+
+    ``margin_one_more_tick`` is the gain margin of the same law with one more tick of delay
+    than configured (a real controller's worst case); None when not asked for.
+    """
 
     stable: bool
     spectral_radius: float
     gain_margin: float  # factor on all gains; < 1 means unstable as written
     poles: tuple[complex, ...] = field(default=())
+    margin_one_more_tick: Optional[float] = None
 
     @property
     def nearly_unstable(self) -> bool:
-        return self.stable and self.gain_margin < NEARLY_UNSTABLE_MARGIN
+        # the boundary itself belongs to "nearly": a margin of exactly 1.5 is warned about
+        return self.stable and self.gain_margin <= NEARLY_UNSTABLE_MARGIN * (1.0 + 1e-9)
+
+    @property
+    def stable_with_one_more_tick(self) -> Optional[bool]:
+        """Whether the loop survives one more tick of delay (None: not analysed)."""
+        if self.margin_one_more_tick is None:
+            return None
+        return self.margin_one_more_tick > 1.0
 
     def to_json(self) -> dict:
-        return {"stable": self.stable, "spectral_radius": round(self.spectral_radius, 6),
-                "gain_margin": round(self.gain_margin, 4)}
+        out = {"stable": self.stable, "spectral_radius": round(self.spectral_radius, 6),
+               "gain_margin": round(self.gain_margin, 4),
+               "poles": [[round(p.real, 6) + 0.0, round(p.imag, 6) + 0.0] for p in self.poles]}
+        if self.margin_one_more_tick is not None:
+            out["gain_margin_one_more_tick"] = round(self.margin_one_more_tick, 4)
+            out["stable_with_one_more_tick"] = self.stable_with_one_more_tick
+        return out
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """A unit force step from contact at rest, as the model predicts it (times in s).
+
+    ``rise_time_90``: first time the force reaches 90 % of the step (interpolated between
+    ticks); ``overshoot``: the peak above the step, as a fraction of it (0 when none);
+    ``settling_time_2``: the time after which the force stays within 2 % of the step. A value
+    is None when the response does not get there within :data:`MAX_STEP_TICKS` ticks.
+    """
+
+    rise_time_90: Optional[float]
+    overshoot: Optional[float]
+    settling_time_2: Optional[float]
+
+    def to_json(self) -> dict:
+        def r(x):
+            return None if x is None else round(x, 4)
+        return {"rise_time_90": r(self.rise_time_90), "overshoot": r(self.overshoot),
+                "settling_time_2": r(self.settling_time_2)}
 
 
 # ---- small dense matrices as lists of rows --------------------------------------------------
@@ -171,35 +222,39 @@ def _roots(coeffs: list[float]) -> list[complex]:
 # ---- the loop ----------------------------------------------------------------------------------
 
 @functools.lru_cache(maxsize=64)
-def _plant(model: LoopModel) -> tuple[Matrix, Matrix]:
-    """(Phi, Gamma) of the plant from the commanded velocity to the normalised force.
+def _plant(model: LoopModel) -> tuple[Matrix, Matrix, list[float]]:
+    """(Phi, Gamma, C) of the plant from the commanded velocity to the normalised reading.
 
+    A force loop has the states ``(x_d, p, ṗ)`` and reads ``F/k0 = p + τ·ṗ`` (spring and
+    damper of the compliance, the tool resting on the workpiece); a tracking loop has the one
+    state φ (the frame's angle against the contact), ``φ ← φ + T·ω``, read directly.
     Cached: the gain margin's bisection asks for the same plant many times. Callers copy it.
     """
-    w, z, T = model.omega, model.zeta, model.period
+    T = model.period
+    if model.kind == "track":
+        return [[1.0]], [[T]], [1.0]
+    w, z = model.omega, model.zeta
     M = [[0.0, 1.0, 0.0], [-w * w, -2.0 * z * w, w * w], [0.0, 0.0, 0.0]]
     E = _expm([[x * T for x in row] for row in M])
     Phi = [[1.0, 0.0, 0.0],
            [E[0][2], E[0][0], E[0][1]],
            [E[1][2], E[1][0], E[1][1]]]
     Gamma = [[T], [E[0][2] * T], [E[1][2] * T]]  # this tick's command is in the held setpoint
-    return Phi, Gamma
-
-
-_C = [0.0, 1.0, 0.0]  # the force is the position state p (normalised: k0·c = 1)
+    return Phi, Gamma, [0.0, 1.0, model.damping]
 
 
 def zoh_plant(model: LoopModel):
-    """The plant from the commanded velocity to the (normalised) force, states (x_d, p, ṗ).
+    """The plant from the commanded velocity to the (normalised) reading, as numpy arrays.
 
-    Per tick: ``x_d ← x_d + T·u_k`` (a step at ``t_k``), then ``(p, ṗ)`` follow the held ``x_d``
-    through ``h(s)`` for one period (exact: the ZOH discretisation of ``h(s)``).
-    Returns numpy arrays (Phi, Gamma, C): ``s_{k+1} = Phi s_k + Gamma u_k``, ``F_k = C s_k``.
+    Force loop, states ``(x_d, p, ṗ)``: per tick ``x_d ← x_d + T·u_k`` (a step at ``t_k``),
+    then ``(p, ṗ)`` follow the held ``x_d`` through ``h(s)`` for one period (exact: the ZOH
+    discretisation of ``h(s)``); the reading is ``p + τ·ṗ``. Returns (Phi, Gamma, C):
+    ``s_{k+1} = Phi s_k + Gamma u_k``, ``F_k = C s_k``.
     """
     import numpy as np
 
-    Phi, Gamma = _plant(model)
-    return np.array(Phi), np.array(Gamma), np.array([_C])
+    Phi, Gamma, C = _plant(model)
+    return np.array(Phi), np.array(Gamma), np.array([C])
 
 
 def _controller(law_type: str, gains: tuple[float, ...], T: float):
@@ -230,16 +285,16 @@ def law_gains(law) -> tuple[str, tuple[float, ...]]:
 
 def _closed_loop(law_type: str, gains, model: LoopModel) -> Matrix:
     """The closed-loop state matrix of plant, delay line and controller (lists of rows)."""
-    Phi, Gam = _plant(model)
+    Phi, Gam, C = _plant(model)
     Ac, Bc, Cc, Dc = _controller(law_type, tuple(gains), model.period)
-    n_p, n_c, d = 3, len(Ac), model.delay
+    n_p, n_c, d = len(Phi), len(Ac), _delay_ticks(model)
     n = n_p + d + n_c
     M = _zeros(n, n)
     for i in range(n_p):
         M[i][:n_p] = list(Phi[i])
     ctrl_row = [0.0] * n  # u_k as a function of the state
     for j in range(n_p):
-        ctrl_row[j] = Dc * _C[j]
+        ctrl_row[j] = Dc * C[j]
     for j in range(n_c):
         ctrl_row[n_p + d + j] = Cc[j]
     if d == 0:
@@ -254,10 +309,16 @@ def _closed_loop(law_type: str, gains, model: LoopModel) -> Matrix:
             M[n_p + i][n_p + i - 1] = 1.0
     for i in range(n_c):
         for j in range(n_p):
-            M[n_p + d + i][j] = Bc[i] * _C[j]
+            M[n_p + d + i][j] = Bc[i] * C[j]
         for j in range(n_c):
             M[n_p + d + i][n_p + d + j] = Ac[i][j]
     return M
+
+
+def _delay_ticks(model: LoopModel) -> int:
+    # the executor delays the twist it sends, not the task frame it integrates: a tracking loop
+    # (the frame's angle against the contact) has no delay in it
+    return 0 if model.kind == "track" else model.delay
 
 
 def closed_loop_matrix(law_type: str, gains, model: LoopModel):
@@ -328,24 +389,33 @@ def gain_margin(law_type: str, gains, model: LoopModel, iterations: int = 50) ->
     return lo
 
 
-def analyse(law_type: str, gains, model: LoopModel) -> StabilityResult:
-    """Poles, spectral radius and gain margin of one loop."""
+def analyse(law_type: str, gains, model: LoopModel, one_more_tick: bool = True) -> StabilityResult:
+    """Poles, spectral radius and gain margin of one loop; with ``one_more_tick`` also the
+    margin with one more tick of delay than ``model`` has."""
     poles = closed_loop_poles(law_type, gains, model)
     radius = max(abs(p) for p in poles)
     margin = gain_margin(law_type, gains, model)
     ordered = tuple(sorted(poles, key=lambda p: (-abs(p), p.imag)))
-    return StabilityResult(radius < 1.0 - 1e-12, radius, margin, ordered)
+    extra = None
+    if one_more_tick:
+        extra = margin if model.kind == "track" else gain_margin(law_type, gains,
+                                                                  replace(model, delay=model.delay + 1))
+    return StabilityResult(radius < 1.0 - 1e-12, radius, margin, ordered, extra)
 
 
-def _step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0) -> list[float]:
-    Phi, Gam = _plant(model)
+def _step_response(law_type: str, gains, model: LoopModel, seconds: Optional[float] = 3.0,
+                   ticks: Optional[int] = None) -> list[float]:
+    """The normalised reading after a unit step of the setpoint from contact at rest."""
+    Phi, Gam, C = _plant(model)
+    n = len(Phi)
     T = model.period
-    p = [0.0, 0.0, 0.0]
-    queue = [0.0] * model.delay
+    p = [0.0] * n
+    queue = [0.0] * _delay_ticks(model)
     F_hist = [0.0, 0.0]  # at rest in contact: F_{-1} = F_{-2} = F_0 = 0 (docs/laws.md)
     out = []
-    for _ in range(int(round(seconds / T)) + 1):
-        F = p[1]
+    count = ticks if ticks is not None else int(round(seconds / T)) + 1
+    for _ in range(count):
+        F = sum(c * x for c, x in zip(C, p))
         out.append(F)
         e = 1.0 - F
         if law_type == "I":
@@ -358,7 +428,7 @@ def _step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0)
         F_hist = [F, F_hist[0]]
         queue.append(u)
         applied = queue.pop(0)
-        p = [sum(Phi[i][j] * p[j] for j in range(3)) + Gam[i][0] * applied for i in range(3)]
+        p = [sum(Phi[i][j] * p[j] for j in range(n)) + Gam[i][0] * applied for i in range(n)]
     return out
 
 
@@ -369,9 +439,42 @@ def step_response(law_type: str, gains, model: LoopModel, seconds: float = 3.0):
     return np.array(_step_response(law_type, gains, model, seconds))
 
 
+def _step_ticks(law_type: str, gains, model: LoopModel) -> int:
+    """How many ticks the step response needs to settle well inside 2 % (from the slowest pole)."""
+    radius = spectral_radius(law_type, gains, model)
+    if not radius < 1.0:
+        return MAX_STEP_TICKS
+    if radius <= 1e-9:
+        return 50
+    # the slowest mode has decayed to 1e-4 of any reasonable amplitude, plus a margin
+    return min(MAX_STEP_TICKS, int(math.log(1e-4) / math.log(radius)) + 50)
+
+
+def step_metrics(law_type: str, gains, model: LoopModel) -> StepMetrics:
+    """90 % rise, overshoot and 2 % settling of a unit force step from contact at rest.
+
+    All None for an unstable loop (it has no step response to speak of).
+    """
+    if not spectral_radius(law_type, gains, model) < 1.0 - 1e-12:
+        return StepMetrics(None, None, None)
+    y = _step_response(law_type, gains, model, ticks=_step_ticks(law_type, gains, model))
+    T = model.period
+    rise = None
+    for k in range(1, len(y)):
+        if y[k] >= 0.9:
+            frac = (0.9 - y[k - 1]) / (y[k] - y[k - 1]) if y[k] != y[k - 1] else 0.0
+            rise = (k - 1 + frac) * T
+            break
+    outside = [k for k in range(len(y)) if abs(y[k] - 1.0) > 0.02]
+    settled = not outside or outside[-1] < len(y) - 10
+    settling = ((outside[-1] + 1) * T if outside else 0.0) if settled else None
+    overshoot = max(0.0, max(y) - 1.0) if settled else None
+    return StepMetrics(rise, overshoot, settling)
+
+
 def rise_time(law_type: str, gains, model: LoopModel, level: float = 0.9) -> float | None:
     """Time (s) for the force to first reach ``level`` of a step, linearly interpolated."""
-    y = _step_response(law_type, gains, model)
+    y = _step_response(law_type, gains, model, ticks=_step_ticks(law_type, gains, model))
     T = model.period
     for k in range(1, len(y)):
         if y[k] >= level:
