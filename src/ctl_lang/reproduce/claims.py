@@ -268,17 +268,22 @@ def _contour_run(speed: int, quick: bool, resolution: float = 0.0) -> Run:
 
 
 CLAIM_OFFSETS = (0.0, 0.5, 1.0)  # mm: start offsets within the hole's 1.5 mm chamfer
+# The insertion map as `ctl sweep experiments/insertion.ctl --vary ...` writes it (full, quick).
+INSERTION_VARY = {False: ("tilt=-5deg..5deg:11", "offset=0mm..2mm:5"),
+                  True: ("tilt=-3deg..3deg:3", "offset=0mm..1mm:2")}
 
 
 def insertion_grid(quick: bool) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """(tilts in deg, offsets in mm) of the insertion sweep.
+    """(tilts in deg, offsets in mm) of the insertion sweep: the grid of :data:`INSERTION_VARY`,
+    read by the sweep engine's own parser (:func:`ctl_lang.sweep.spec.grid_values`).
 
     The claim counts |tilt| <= 3° at the offsets of :data:`CLAIM_OFFSETS` (the chamfer catches
     the peg); the full sweep goes wider, for the map.
     """
-    if quick:
-        return (-3.0, 0.0, 3.0), (0.0, 1.0)
-    return tuple(float(a) for a in range(-5, 6)), (0.0, 0.5, 1.0, 1.5, 2.0)
+    from ..sweep.spec import grid_values
+
+    tilt, offset = (grid_values(item.partition("=")[2])[0] for item in INSERTION_VARY[quick])
+    return tilt, offset
 
 
 def insertion_key(tilt: float, offset: float) -> str:

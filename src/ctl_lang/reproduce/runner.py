@@ -13,10 +13,8 @@ workers or the order in which they finish.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Iterable, Optional
@@ -149,10 +147,10 @@ def default_workers() -> int:
 def run_all(runs: Iterable[Run], workers: Optional[int] = None) -> dict[str, RunData]:
     """Run every distinct run (by key) and return their data by key.
 
-    With ``workers == 1`` (or a single run) everything runs in this process. Otherwise a
-    :class:`~concurrent.futures.ProcessPoolExecutor` of ``workers`` processes (default: the
-    cores available) takes the runs longest first; results are keyed, so the outcome does not
-    depend on which worker finishes first.
+    With ``workers == 1`` (or a single run) everything runs in this process. Otherwise the
+    sweep engine's pool of ``workers`` processes (default: the cores available;
+    :func:`ctl_lang.sweep.engine.open_executor`) takes the runs longest first; results are
+    keyed, so the outcome does not depend on which worker finishes first.
     """
     unique: dict[str, Run] = {}
     for run in runs:
@@ -165,9 +163,10 @@ def run_all(runs: Iterable[Run], workers: Optional[int] = None) -> dict[str, Run
     workers = min(workers, len(ordered)) if ordered else 1
     if workers == 1:
         return {r.key: run_one(r) for r in ordered}
-    # forkserver: a clean worker per process, no fork of a threaded parent
-    context = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        results = list(pool.map(run_one, ordered, chunksize=1))
-    return {d.run.key: d for d in results}
+    # the sweep engine's worker processes: one way to run many (ctl sweep uses the same)
+    from ..sweep.engine import map_unordered, open_executor
+
+    with open_executor(workers) as engine:
+        finished = {d.run.key: d for _, d in map_unordered(engine, run_one, ordered, window=len(ordered))}
+    return {r.key: finished[r.key] for r in ordered}
 
