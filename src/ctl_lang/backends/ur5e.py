@@ -9,8 +9,10 @@ does after the external loops:
 1. **resolution** (:meth:`Ur5eDriver.command`): the twist is integrated into a flange setpoint
    pose ``X_WF,d`` (exactly as the ideal robot integrates it), and the joint setpoint ``q_d`` is
    moved to it by one damped-least-squares step on MuJoCo's flange Jacobian (``mj_jacBody``) at
-   ``q_d``: ``Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ Δx``. Away from singularities λ = 0 (exact solution);
-   within a margin of one, λ grows as the smallest singular value shrinks (numerical filtering).
+   ``q_d``: ``Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ Δx`` (rotation rows weighted by :data:`ROTATION_LENGTH`).
+   Away from singularities λ = 0 (the exact solution, ``J⁻¹ Δx``); within a margin of one, λ
+   grows as the nearness measure shrinks (the smallest factor of the UR's ``det J``, which also
+   says which joint is to blame).
    Aiming at the integrated pose, not only the twist, keeps the joint setpoint from drifting away
    from the Cartesian path. The setpoint is a **step held over the period** (docs/laws.md, "one
    timing"): the compiler's loop model assumes exactly that.
@@ -34,8 +36,8 @@ does after the external loops:
    (arm, wrist and tool) is in ``bias`` / ``g``, so a resting arm holds its pose exactly and a
    resting tool reads only what the wrist itself sees.
 3. **supervision** (:meth:`Ur5eDriver.check`, after each period): joint range (±360°), joint
-   speed (180°/s), nearness to a singularity (the smallest singular value of the weighted
-   Jacobian below a floor, or the damped solution departing from the asked motion by more than
+   speed (180°/s), nearness to a singularity (the nearness measure below
+   :data:`SINGULAR_FLOOR`, or the damped solution departing from the asked motion by more than
    :data:`DEPARTURE_TOLERANCE`), flange outside the reach (850 mm from the shoulder), an arm link
    touching the world (its contact force would otherwise be fed forward like the tool's). Each is a
    ``(kind, message)`` naming the joint; the backend raises :class:`BackendFault`.
@@ -73,11 +75,13 @@ BASE_IN_WORLD = (0.55, 0.245, 0.0075)
 #: rotation rows of the Jacobian are weighted by this length (m per rad), so that translation and
 #: rotation errors compare: 1 degree of flange rotation counts like 1.7 mm
 ROTATION_LENGTH = 0.1
-#: the smallest singular value (m) of the weighted Jacobian below which damping starts
-DAMPING_MARGIN = 0.03
-#: ... and below which the arm is stopped as singular
-SINGULAR_FLOOR = 0.008
-DAMPING_MAX = 0.02  # m, λ at a singularity
+#: nearness to a singularity is the smallest of the three factors of det J
+#: (:func:`singularity_factors`, 1 far away, 0 at the singularity): damping starts below
+#: DAMPING_MARGIN (q3 or q5 within 5.7° of 0/180°, or the wrist 82 mm from the base axis) ...
+DAMPING_MARGIN = 0.1
+#: ... and the arm is stopped below SINGULAR_FLOOR (1.1°, 16 mm)
+SINGULAR_FLOOR = 0.02
+DAMPING_MAX = 0.02  # m, λ at a singularity (weighted Jacobian)
 #: relative departure of the damped solution from the asked flange motion that stops the arm
 DEPARTURE_TOLERANCE = 0.05
 _MIN_MOTION = 1e-6  # m per period: below this the departure is not judged (standing still)
@@ -177,7 +181,7 @@ class Ur5eDriver:
         self.q_d = np.zeros(6)  # joint setpoint, held over the period
         self.asked_speed = np.zeros(6)  # |Δq|/T of the last period, rad/s
         self.departure = 0.0  # relative departure of the last resolution step
-        self.sigma_min = 1.0  # smallest singular value of the weighted Jacobian at q_d, m
+        self.nearness = 1.0  # smallest singularity factor at q_d (1 far, 0 singular)
         self._model = None
 
     # ---- the model ------------------------------------------------------------------------------
@@ -192,6 +196,13 @@ class Ur5eDriver:
         self._qadr = np.array([int(model.jnt_qposadr[j.id]) for j in joints])
         self._dadr = np.array([int(model.jnt_dofadr[j.id]) for j in joints])
         self._act = np.array([model.actuator(f"ur5e_motor{i + 1}").id for i in range(6)])
+        for name, adr in (("joints", self._qadr), ("dofs", self._dadr), ("motors", self._act)):
+            if not np.array_equal(adr, np.arange(adr[0], adr[0] + 6)):
+                raise BackendError(f"internal: the UR5e's {name} are not contiguous in the model")
+        # the servo runs every physics step: plain slices are the cheapest views
+        self._qs = slice(int(self._qadr[0]), int(self._qadr[0]) + 6)
+        self._ds = slice(int(self._dadr[0]), int(self._dadr[0]) + 6)
+        self._as = slice(int(self._act[0]), int(self._act[0]) + 6)
         self._flange = model.body("flange").id
         self._base = model.body("ur5e_base").id
         self._model = model
@@ -201,11 +212,12 @@ class Ur5eDriver:
         self._jsub = np.zeros((3, model.nv))
         self._acc = np.zeros(model.nv)
         self._res = np.zeros(model.nv)
+        self._speed_limit = np.array(JOINT_SPEED)
         self._weights = np.array([1.0, 1.0, 1.0, ROTATION_LENGTH, ROTATION_LENGTH, ROTATION_LENGTH])
         self._gravity = np.array(model.opt.gravity, dtype=float)
         self._subtree_mass = float(model.body_subtreemass[self._base])
         arm_bodies = {model.body(name).id for name in model_figures.BODY_NAMES}
-        self._arm_geoms = np.array([g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in arm_bodies])
+        self._arm_geom = np.array([int(model.geom_bodyid[g]) in arm_bodies for g in range(model.ngeom)], dtype=bool)
 
     def base_pose(self, data) -> tuple[np.ndarray, np.ndarray]:
         """``(p_WB, R_WB)``: the base frame in W."""
@@ -244,7 +256,7 @@ class Ur5eDriver:
         full = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, full)
         self.inertia_nominal = full[self._dadr, self._dadr].copy()
-        self._sigma(self._jacobian(self.q_d)[0])
+        self.nearness = min(singularity_factors(self.q_d).values())
 
     # ---- Fig. 8: resolution ------------------------------------------------------------------------
 
@@ -258,26 +270,24 @@ class Ur5eDriver:
         J = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
         return J, kin.xpos[self._flange].copy(), kin.xmat[self._flange].reshape(3, 3).copy()
 
-    def _sigma(self, J: np.ndarray) -> np.ndarray:
-        Jw = J * self._weights[:, None]
-        self.sigma_min = float(np.linalg.svd(Jw, compute_uv=False)[-1])
-        return Jw
-
     def command(self, twist, period) -> None:
         """The flange twist (6,: m/s then rad/s, W axes, at the flange origin) for the coming period."""
         v = np.asarray(twist, dtype=float)
         self.p_d = self.p_d + v[:3] * period
         self.R_d = _expm_so3(v[3:] * period) @ self.R_d
         J, p, R = self._jacobian(self.q_d)
-        dx = np.concatenate([self.p_d - p, _log_so3(self.R_d @ R.T)])
-        Jw = self._sigma(J)
-        dxw = dx * self._weights
-        lam2 = 0.0
-        if self.sigma_min < DAMPING_MARGIN:
-            lam2 = (DAMPING_MAX * (1.0 - self.sigma_min / DAMPING_MARGIN)) ** 2
-        dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + lam2 * np.eye(6), dxw)
-        asked = float(np.linalg.norm(dxw))
-        self.departure = float(np.linalg.norm(Jw @ dq - dxw)) / asked if asked > _MIN_MOTION else 0.0
+        dxw = np.concatenate([self.p_d - p, _log_so3(self.R_d @ R.T)]) * self._weights
+        Jw = J * self._weights[:, None]
+        self.nearness = min(singularity_factors(self.q_d).values())
+        if self.nearness >= DAMPING_MARGIN:  # far from singularities: the exact solution
+            dq = np.linalg.solve(Jw, dxw)
+            self.departure = 0.0
+        else:  # damped least squares, the damping growing towards the singularity
+            lam2 = (DAMPING_MAX * (1.0 - self.nearness / DAMPING_MARGIN)) ** 2
+            dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + lam2 * np.eye(6), dxw)
+            asked = math.sqrt(float(dxw @ dxw))
+            miss = Jw @ dq - dxw
+            self.departure = math.sqrt(float(miss @ miss)) / asked if asked > _MIN_MOTION else 0.0
         self.q_d = self.q_d + dq
         self.asked_speed = dq / period
 
@@ -285,18 +295,16 @@ class Ur5eDriver:
 
     def control(self, model, data) -> None:
         """Joint torques for the coming physics step (into the motors' ``ctrl``)."""
-        dadr = self._dadr
-        q, qd = data.qpos[self._qadr], data.qvel[dadr]
-        acc = self.kp * (self.q_d - q) - self.kd * qd
+        ds = self._ds
+        acc = self.kp * (self.q_d - data.qpos[self._qs]) - self.kd * data.qvel[ds]
         if self.servo == "computed_torque":
             self._acc[:] = data.qacc  # the wrist's dofs keep their last accelerations
-            self._acc[dadr] = acc
+            self._acc[ds] = acc
             mujoco.mj_mulM(model, data, self._res, self._acc)
-            tau = self._res[dadr] + data.qfrc_bias[dadr]
+            tau = self._res[ds] + data.qfrc_bias[ds]
         else:
             tau = self.inertia_nominal * acc + self.gravity_torque(model, data)
-        tau = tau - data.qfrc_constraint[dadr] - data.qfrc_passive[dadr]
-        data.ctrl[self._act] = tau
+        data.ctrl[self._as] = tau - data.qfrc_constraint[ds] - data.qfrc_passive[ds]
 
     def gravity_torque(self, model, data) -> np.ndarray:
         """The joint torques that hold up everything the arm carries (its links, wrist and tool)."""
@@ -307,18 +315,19 @@ class Ur5eDriver:
 
     def check(self, model, data) -> Optional[tuple[str, str]]:
         """The first supervision fault after a period as ``(kind, message)``, or None."""
-        q, qd = data.qpos[self._qadr], data.qvel[self._dadr]
-        for i in range(6):
-            worst = self.q_d[i] if abs(self.q_d[i]) >= abs(q[i]) else q[i]
-            if abs(worst) > JOINT_RANGE:
-                return ("joint limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(worst):.1f}°, "
-                                       f"beyond its ±{math.degrees(JOINT_RANGE):.0f}° range")
-        for i in range(6):
-            speed = max(abs(self.asked_speed[i]), abs(qd[i]))
-            if speed > JOINT_SPEED[i]:
-                return ("joint speed limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(speed):.0f}°/s, "
-                                             f"over its {math.degrees(JOINT_SPEED[i]):.0f}°/s")
-        if self.sigma_min < SINGULAR_FLOOR or self.departure > DEPARTURE_TOLERANCE:
+        q, qd = data.qpos[self._qs], data.qvel[self._ds]
+        angles = np.where(np.abs(self.q_d) >= np.abs(q), self.q_d, q)
+        if np.abs(angles).max() > JOINT_RANGE:
+            i = int(np.argmax(np.abs(angles)))
+            return ("joint limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(angles[i]):.1f}°, "
+                                   f"beyond its ±{math.degrees(JOINT_RANGE):.0f}° range")
+        speeds = np.maximum(np.abs(self.asked_speed), np.abs(qd))
+        over = speeds / self._speed_limit
+        if over.max() > 1.0:
+            i = int(np.argmax(over))
+            return ("joint speed limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(speeds[i]):.0f}°/s, "
+                                         f"over its {math.degrees(JOINT_SPEED[i]):.0f}°/s")
+        if self.nearness < SINGULAR_FLOOR or self.departure > DEPARTURE_TOLERANCE:
             return ("singularity", self._singular_message())
         touching = self._collision(model, data)
         if touching:
@@ -333,10 +342,10 @@ class Ur5eDriver:
 
     def _collision(self, model, data) -> Optional[str]:
         """A contact of an arm link with the world, as a message naming the link's joint."""
-        if data.ncon == 0 or self._arm_geoms.size == 0:
+        if data.ncon == 0:
             return None
         pairs = data.contact.geom[:data.ncon]
-        hit = np.isin(pairs, self._arm_geoms)
+        hit = self._arm_geom[pairs]
         for row in np.flatnonzero(hit.any(axis=1)):
             mine, other = (pairs[row, 0], pairs[row, 1]) if hit[row, 0] else (pairs[row, 1], pairs[row, 0])
             link = model_figures.BODY_NAMES.index(model.body(int(model.geom_bodyid[mine])).name)
@@ -351,7 +360,7 @@ class Ur5eDriver:
         degrees = {f"q{i + 1}": math.degrees(self.q_d[i]) for i in range(6)}
         how = (f"the damped motion departs from the asked one by {self.departure:.0%}"
                if self.departure > DEPARTURE_TOLERANCE else
-               f"manipulability {self.sigma_min * 1e3:.1f} mm, under {SINGULAR_FLOOR * 1e3:.0f} mm")
+               f"nearness {self.nearness:.3f}, under {SINGULAR_FLOOR}")
         return f"near a singularity of {_SINGULAR_WORDS[which].format(**degrees)} ({how})"
 
     def joints(self, data) -> tuple:
