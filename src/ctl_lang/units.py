@@ -9,15 +9,23 @@ radian as a pure number), so ``rad/s`` and ``/s`` are told apart.
 Importing pint costs a noticeable fraction of a second, which ``ctl check`` cannot afford. So
 each unit string's meaning (factor to canonical, dimension) is remembered in a small JSON file in
 the user's cache folder; pint is imported only for a unit string not seen before.
+
+That file decides what every number means (a wrong factor for ``N`` would scale every force), so
+it is trusted only when :func:`private_cache_dir` finds its folder private to the user, and only
+when its version, its hash of the unit definitions and its own checksum match and the base
+units read as they must; anything else is ignored (and rebuilt). :func:`private_cache_dir` also
+decides where the parser keeps the grammar's tables.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import os
+import stat
 from pathlib import Path
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 __all__ = ["Dim", "UnitInfo", "unit_info", "UnknownUnit", "describe", "canonical_unit",
            "DIMENSIONLESS", "LENGTH", "FORCE", "TIME", "ANGLE", "VELOCITY", "ANGULAR_VELOCITY",
@@ -136,28 +144,109 @@ def registry():
     return ureg
 
 
-def _cache_file() -> Path:
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "ctl_lang" / "units.json"
+def private_cache_dir(create: bool = True) -> Optional[Path]:
+    """``$XDG_CACHE_HOME/ctl_lang`` (or ``~/.cache/ctl_lang``) when only this user can write it.
+
+    Created with mode 0700 when missing. None — use no cache — when it cannot be made, is a
+    symbolic link, belongs to someone else, or is writable by group or others: a file another
+    user could plant there would otherwise be loaded (the grammar cache is a pickle).
+    """
+    try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+        folder = base / "ctl_lang"
+        if create and not folder.exists():
+            folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        return folder if _private(folder, stat.S_ISDIR) else None
+    except (OSError, RuntimeError):  # RuntimeError: no home folder
+        return None
+
+
+def private_file(path: Path) -> bool:
+    """True when ``path`` is missing, or a regular file of this user that only they can write."""
+    try:
+        return _private(path, stat.S_ISREG)
+    except FileNotFoundError:
+        return True
+    except OSError:
+        return False
+
+
+def _private(path: Path, kind) -> bool:
+    info = os.lstat(path)
+    if not kind(info.st_mode):
+        return False  # a symbolic link, or the wrong kind of file
+    if hasattr(os, "getuid") and info.st_uid != os.getuid():
+        return False
+    return not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+
+
+#: Bumped when the memo's layout changes; the definitions' hash covers their content.
+_MEMO_VERSION = 2
+_DEFINITIONS_HASH = hashlib.sha256("\n".join(_DEFINITIONS).encode()).hexdigest()[:16]
+#: What the memo must say about the base units, or it is not trusted.
+_BASE_UNITS = {"N": (1.0, (0, 1, 0, 0)), "mm": (1.0, (1, 0, 0, 0)), "m": (1000.0, (1, 0, 0, 0)),
+               "s": (1.0, (0, 0, 1, 0)), "rad": (1.0, (0, 0, 0, 1))}
+
+
+def _cache_file() -> Optional[Path]:
+    folder = private_cache_dir(create=False)
+    return None if folder is None else folder / "units.json"
+
+
+def _checksum(units: dict) -> str:
+    return hashlib.sha256(json.dumps(units, sort_keys=True).encode()).hexdigest()
 
 
 @functools.lru_cache(maxsize=1)
 def _memo() -> dict:
+    """The remembered unit meanings, or {} when there is no trustworthy memo."""
+    path = _cache_file()
+    if path is None or not private_file(path):
+        return {}
     try:
-        return json.loads(_cache_file().read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
+    return _valid_units(data) or {}
+
+
+def _valid_units(data) -> Optional[dict]:
+    """The ``units`` table of a memo whose version, hashes and entries all check out."""
+    if not isinstance(data, dict) or data.get("version") != _MEMO_VERSION \
+            or data.get("definitions") != _DEFINITIONS_HASH:
+        return None
+    units = data.get("units")
+    if not isinstance(units, dict) or data.get("checksum") != _checksum(units):
+        return None
+    for entry in units.values():
+        if not (isinstance(entry, list) and len(entry) == 3 and isinstance(entry[0], (int, float))
+                and 0.0 < entry[0] < 1e300 and isinstance(entry[1], list) and len(entry[1]) == 4
+                and all(isinstance(e, int) for e in entry[1])):
+            return None
+    for unit, (factor, dim) in _BASE_UNITS.items():
+        entry = units.get(unit)
+        if entry is not None and (abs(entry[0] - factor) > 1e-12 * factor or tuple(entry[1]) != dim):
+            return None
+    return dict(units)
 
 
 def _remember(unit: str, info: UnitInfo) -> None:
     memo = _memo()
     memo[unit] = [info.factor, list(info.dim), info.percent]
+    folder = private_cache_dir()
+    if folder is None:
+        return  # no private place: no memo on disk
+    path = folder / "units.json"
+    data = {"version": _MEMO_VERSION, "definitions": _DEFINITIONS_HASH, "units": memo,
+            "checksum": _checksum(memo)}
     try:
-        path = _cache_file()
-        path.parent.mkdir(parents=True, exist_ok=True)
+        if not private_file(path):
+            return
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(memo))
-        tmp.replace(path)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0), 0o600)
+        with os.fdopen(fd, "w", encoding="utf-8") as out:
+            out.write(json.dumps(data))
+        os.replace(tmp, path)
     except OSError:
         pass  # the memo is only a speed-up
 

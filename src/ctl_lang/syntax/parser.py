@@ -8,10 +8,12 @@ with the place, what was found, what was expected, and a hint for the common mis
 
 from __future__ import annotations
 
+import contextvars
 import functools
-import os
+import re
 from importlib import resources
 from pathlib import Path
+from typing import Optional
 
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput
@@ -46,17 +48,84 @@ def load_grammar() -> Lark:
         maybe_placeholders=True,
         cache=_cache_path(),
         transformer=_Inline(_ToAst()),
+        lexer_callbacks=_keyword_callbacks(grammar_text()),
     )
 
 
+# ---- keywords are whole words ------------------------------------------------------------------
+# Lark's contextual lexer tries only the terminals the parser can take next. Where a keyword can
+# come but a name cannot (the start of a statement), `taskgo {}` lexed as `task` `go`, and
+# `rungo` ran task `go`. Every keyword token is therefore checked against the text around it:
+# a letter, digit or `_` right before or after it is an error.
+
+_SOURCE: contextvars.ContextVar[Optional[str]] = contextvars.ContextVar("ctl_source", default=None)
+_WORD_CHAR = re.compile(r"[A-Za-z0-9_]")
+
+
+class _GluedKeyword(Exception):
+    """A keyword run together with the word before or after it."""
+
+    def __init__(self, token: Token, word: str, start: int):
+        super().__init__(word)
+        self.token, self.word, self.start = token, word, start
+
+
+def _keyword_callbacks(grammar: str) -> dict:
+    words = set(re.findall(r'"([A-Za-z_][A-Za-z0-9_]*)"', grammar))
+    return {word.upper(): _whole_word for word in words}  # Lark names a keyword's terminal so
+
+
+def _whole_word(token: Token) -> Token:
+    text = _SOURCE.get()
+    start, end = token.start_pos, token.end_pos
+    if text is None or text[start:end] != token:  # not lexing the program being parsed
+        return token
+    before = start > 0 and _WORD_CHAR.match(text, start - 1)
+    after = end < len(text) and _WORD_CHAR.match(text, end)
+    if before or after:
+        lo, hi = start, end
+        while lo > 0 and _WORD_CHAR.match(text, lo - 1):
+            lo -= 1
+        while hi < len(text) and _WORD_CHAR.match(text, hi):
+            hi += 1
+        raise _GluedKeyword(token, text[lo:hi], lo)
+    return token
+
+
+def _glued_diagnostic(exc: _GluedKeyword, text: str, path: str):
+    from ..errors import Diagnostic
+    line = text.count("\n", 0, exc.start) + 1
+    col = exc.start - (text.rfind("\n", 0, exc.start) + 1) + 1
+    keyword, word = str(exc.token), exc.word
+    rest = word[len(keyword):] if word.startswith(keyword) else None
+    hint = (f"put a space between the keyword and the name: `{keyword} {rest}`" if rest
+            else f"`{keyword}` is a keyword; keywords are whole words, separated by spaces")
+    shown = word if len(word) <= 40 else word[:39] + "…"
+    return Diagnostic(f"unexpected word `{shown}`: a keyword needs a space after it", line, col,
+                      path, hint=hint, end_col=col + min(len(word), 40), code="syntax")
+
+
 def _cache_path():
-    # Lark's cache keys on the grammar and options; a per-user file avoids clashes between users.
-    folder = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "ctl_lang"
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        return str(folder / "grammar.lark.cache")
-    except OSError:
-        return True  # fall back to Lark's own temporary-folder cache
+    """Where Lark keeps the built tables, or False for no cache.
+
+    The cache is a pickle, and loading a pickle runs code: so it lives only in the user's private
+    cache folder (:func:`ctl_lang.units.private_cache_dir`), as a file only they can write. Never
+    Lark's own fallback, a predictable name in the shared temporary folder where anyone could
+    plant one. Lark checks the file's first line, a hash of the grammar and options, before it
+    loads it, and rebuilds on a mismatch or a broken file; the name carries Lark's and Python's
+    versions.
+    """
+    import sys
+
+    import lark
+
+    from ..units import private_cache_dir, private_file
+
+    folder = private_cache_dir()
+    if folder is None:
+        return False
+    path = folder / f"grammar-lark{lark.__version__}-py{sys.version_info[0]}{sys.version_info[1]}.cache"
+    return str(path) if private_file(path) else False
 
 
 # ---- parse tree -> AST -----------------------------------------------------------------------
@@ -399,14 +468,19 @@ def parse(text: str, path: str = "<input>") -> ast.Program:
     """Parse a whole program; raise :class:`CtlSyntaxError` on the first syntax error."""
     parser = load_grammar()
     parser.options.transformer.depth.clear()
+    reset = _SOURCE.set(text)
     try:
         return parser.parse(text)
+    except _GluedKeyword as exc:
+        raise CtlSyntaxError(_glued_diagnostic(exc, text, path), text) from None
     except UnexpectedInput as exc:
+        _SOURCE.set(None)  # the diagnosis parses example texts of its own
         raise CtlSyntaxError(_diagnose(exc, text, path), text) from None
     except (_TooDeep, RecursionError) as exc:
         span = getattr(exc, "span", None)
         raise CtlSyntaxError(too_deep(path, span), text) from None
     finally:
+        _SOURCE.reset(reset)
         parser.options.transformer.depth.clear()
 
 
