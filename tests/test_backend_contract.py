@@ -1,0 +1,119 @@
+# test_backend_contract.py - a user's backend (docs/backends.md): loading, robot model, faults
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+PROGRAM = """\
+world wall
+frame f { origin at tool  orientation fixed to tool }
+move compliantly in f {
+    x:  velocity 0 mm/s
+    y:  force 10 N using PI
+    az: velocity 0 rad/s
+} until time >= 0.2 s => done
+"""
+
+# A backend as a lab would write one around its robot driver: here the null backend (no
+# physics) standing in for the robot, with the robot's own model and a name for its world.
+BACKEND = '''\
+from ctl_lang.backends.base import BackendFault
+from ctl_lang.backends.null import NullBackend
+
+
+class LabRobot(NullBackend):
+    world_name = "lab bench 2"
+
+    def robot_model(self):
+        return {"omega": 20.0, "zeta": 0.7, "rate": 100.0,
+                "compliance": {"x": 0.5, "y": 0.5}, "limits": {"force": 50.0}}
+
+
+class Heartbeat(NullBackend):
+    """Misses the robot's heartbeat after 5 ticks."""
+
+    def step(self):
+        super().step()
+        if self._tick >= 5:
+            raise BackendFault("heartbeat", "the robot missed 3 periods (no reply since 30 ms)")
+'''
+
+
+def ctl(args, cwd, **env):
+    environ = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    environ.update(CTL_DEBUG="", **env)
+    return subprocess.run([sys.executable, "-m", "ctl_lang", *args], cwd=cwd, env=environ,
+                          capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture
+def lab(tmp_path):
+    folder = tmp_path / "lab"
+    folder.mkdir()
+    (folder / "prog.ctl").write_text(PROGRAM, encoding="utf-8")
+    (folder / "lab_robot.py").write_text(BACKEND, encoding="utf-8")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    return folder, elsewhere
+
+
+def test_a_backend_module_is_found_in_the_programs_folder(lab):
+    folder, elsewhere = lab  # run from another folder, no PYTHONPATH
+    proc = ctl(["run", str(folder / "prog.ctl"), "--backend", "lab_robot:LabRobot",
+                "--trace", "t.csv"], cwd=elsewhere)
+    assert proc.returncode == 0, proc.stderr
+    header = proc.stdout.splitlines()[0]
+    assert header == (f"{folder / 'prog.ctl'}: world wall, backend lab_robot:LabRobot "
+                      f"(lab bench 2), robot model from the backend, 1 move in the sequence")
+
+
+def test_the_design_uses_the_backends_robot_model(lab):
+    """PI designed for the backend's robot: ki = wp = 20 /s, c = 0.5 mm/N, so the approach in
+    free space is K_vx·F_d = 0.5 · 20 · 10 = 100 mm/s (eq. 15), at the backend's 100 Hz."""
+    from ctl_lang.runtime import read_csv
+    folder, elsewhere = lab
+    proc = ctl(["run", str(folder / "prog.ctl"), "--backend", "lab_robot:LabRobot",
+                "--trace", "t.csv"], cwd=elsewhere)
+    assert proc.returncode == 0, proc.stderr
+    trace = read_csv(str(elsewhere / "t.csv"))
+    assert trace["vy"][3] == pytest.approx(100.0, rel=1e-6)
+    assert trace["t"][1] - trace["t"][0] == pytest.approx(0.01)
+
+
+def test_the_programs_robot_block_wins_over_the_model(lab):
+    folder, elsewhere = lab
+    prog = folder / "own.ctl"
+    prog.write_text(PROGRAM.replace("world wall\n", "world wall\nrobot { compliance 0.2 mm/N }\n"),
+                    encoding="utf-8")
+    from ctl_lang.runtime import read_csv
+    proc = ctl(["run", str(prog), "--backend", "lab_robot:LabRobot", "--trace", "t.csv"],
+               cwd=elsewhere)
+    assert proc.returncode == 0, proc.stderr
+    assert read_csv(str(elsewhere / "t.csv"))["vy"][3] == pytest.approx(0.2 * 20 * 10, rel=1e-6)
+
+
+def test_a_backend_that_cannot_be_loaded_is_a_clear_error(lab):
+    folder, elsewhere = lab
+    proc = ctl(["run", str(folder / "prog.ctl"), "--backend", "no_such_driver:Robot"], cwd=elsewhere)
+    assert proc.returncode == 2
+    assert "cannot load backend `no_such_driver:Robot`: no module `no_such_driver`" in proc.stderr
+    assert f"looked in {folder}" in proc.stderr and "Traceback" not in proc.stderr
+    proc = ctl(["run", str(folder / "prog.ctl"), "--backend", "lab_robot:Nope"], cwd=elsewhere)
+    assert proc.returncode == 2
+    assert "module `lab_robot`" in proc.stderr and "has no factory `Nope`" in proc.stderr
+
+
+def test_a_missed_heartbeat_is_a_safe_stop_that_says_so(lab):
+    folder, elsewhere = lab
+    proc = ctl(["run", str(folder / "prog.ctl"), "--backend", "lab_robot:Heartbeat", "--json",
+                "--trace", "t.csv"], cwd=elsewhere)
+    assert proc.returncode == 3, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["outcome"] == "stopped"
+    assert "missed 3 periods" in summary["message"]
+    assert (elsewhere / "t.csv").read_text().count("\n") >= 5  # the trace is kept
