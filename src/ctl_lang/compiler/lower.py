@@ -29,6 +29,7 @@ from ..syntax import ast
 from ..units import (ANGLE, ANGULAR_VELOCITY, COMPLIANCE_ANGULAR, COMPLIANCE_LINEAR, DIMENSIONLESS,
                      FORCE, LENGTH, RATE, STIFFNESS_LINEAR, TIME, TORQUE, VELOCITY, Dim, describe,
                      format_quantity)
+from ..space import PERPENDICULAR
 from . import design, predict, spatial, stability
 from .plan import (PLANAR_DIRECTIONS, SPATIAL_DIRECTIONS, DirectionPlan, FeedforwardPlan, FramePlan,
                    LawPlan, MovePlan, RobotPlan, TaskPlan, UntilPlan, Warning_, WorldPlan, is_rotation)
@@ -114,7 +115,6 @@ class Lowerer:
         self._robot_given: dict[str, ast.Node] = {}
         self._per_direction_compliance: dict[str, float] = {}
         self._translation_compliance: Optional[float] = None
-        self._delay_seconds = 0.0  # the robot's `delay`, turned into ticks once the rate is known
         self._delay_seconds = 0.0  # the robot's `delay`, turned into ticks once the rate is known
         self.params: dict[str, ex.Value] = {}
         self._param_nodes: dict[str, ast.ParamStmt] = {}
@@ -375,16 +375,6 @@ class Lowerer:
             self._delay_seconds = self._number(node.value, self.params, (TIME,), "the computation delay")
             if self._delay_seconds < 0:
                 self._error(node.value, "the computation delay must be >= 0 s")
-        elif node.key == "damping":
-            damping = self._number(node.value, self.params, (TIME,), "the damping of the compliance")
-            if damping < 0:
-                self._error(node.value, "the damping of the compliance must be >= 0 s",
-                            "it is a time constant: the sensor reads k0*(delta + tau*d(delta)/dt)")
-            self.robot.damping = damping
-        elif node.key == "delay":
-            self._delay_seconds = self._number(node.value, self.params, (TIME,), "the computation delay")
-            if self._delay_seconds < 0:
-                self._error(node.value, "the computation delay must be >= 0 s")
 
     def visit_Limit(self, node: ast.Limit):
         dims = {"force": (FORCE,), "torque": (TORQUE,), "velocity": (VELOCITY, ANGULAR_VELOCITY)}[node.kind]
@@ -411,9 +401,6 @@ class Lowerer:
                     compliance[d] = self._translation_compliance
         compliance.update(self._per_direction_compliance)
         self.robot.compliance = compliance
-        # a command computed within a tick reaches the joint controllers with the next setpoint:
-        # a delay is counted in whole ticks, rounded up (docs/laws.md)
-        self.robot.delay = math.ceil(max(0.0, self._delay_seconds) * self.robot.rate - 1e-9)
         # a command computed within a tick reaches the joint controllers with the next setpoint:
         # a delay is counted in whole ticks, rounded up (docs/laws.md)
         self.robot.delay = math.ceil(max(0.0, self._delay_seconds) * self.robot.rate - 1e-9)
@@ -782,15 +769,6 @@ class Lowerer:
                 f"with that delay the largest stable gains are "
                 f"{_scaled(law, result.margin_one_more_tick).describe()}; lower the gains, or declare the "
                 "robot's real `delay`"))
-        if result.stable and result.stable_with_one_more_tick is False:
-            ticks = self.robot.delay + 1
-            self._move_warnings.append(self._warning(
-                node, f"{what} becomes unstable with one more tick of computation delay "
-                      f"({ticks} tick{'s' if ticks > 1 else ''} = {ticks * self.robot.period * 1000:.3g} ms at {rate}), "
-                      "as a real controller may have",
-                f"with that delay the largest stable gains are "
-                f"{_scaled(law, result.margin_one_more_tick).describe()}; lower the gains, or declare the "
-                "robot's real `delay`"))
 
     def visit_Until(self, node: ast.Until, scope: _Scope) -> list[UntilPlan]:
         return [self.visit(line, scope) for line in node.lines]
@@ -937,10 +915,14 @@ class Lowerer:
         if arcs is None:
             return
         radius = arcs[1]
-        velocity = [d for d in move.directions.values() if d.mode == "velocity" and not d.rotational]
-        force = [d for d in move.directions.values() if d.mode == "force" and not d.rotational and d.K_vx]
         track = [d for d in move.directions.values() if d.mode == "track" and d.K_vx]
-        if not (velocity and force and track):
+        if not track:
+            return
+        # the tangent and the normal: the translations perpendicular to the tracking axis
+        plane = set(PERPENDICULAR.get(track[0].name, ("x", "y")))
+        velocity = [d for d in move.directions.values() if d.mode == "velocity" and d.name in plane]
+        force = [d for d in move.directions.values() if d.mode == "force" and d.name in plane and d.K_vx]
+        if not (velocity and force):
             return
         speed = max(abs(self._steady.get(d.name, d.setpoint or 0.0)) for d in velocity)
         if speed == 0:

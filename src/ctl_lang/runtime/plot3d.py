@@ -53,8 +53,9 @@ def plot_spatial_run(result, path: str, plan=None, *, backend=None, title: Optio
             geometry = {}
     _draw_view(top, tr, "x", "y", geometry.get("top"), result, "from above")
     _draw_view(side, tr, "x", "z", geometry.get("side"), result, "from the side")
-    _draw_components(forces, tr, t, ("fx", "fy", "fz"), ("x", "y", "z"), "force in the task frame, N")
-    _draw_components(moments, tr, t, ("mx", "my", "mz"), ("ax", "ay", "az"), "moment about the frame origin, N·mm")
+    _draw_components(forces, tr, t, ("fx", "fy", "fz"), ("x", "y", "z"), "force in the task frame, N", plan)
+    _draw_components(moments, tr, t, ("mx", "my", "mz"), ("ax", "ay", "az"), "moment about the frame origin, N·mm",
+                     plan)
     for col, d in (("vx", "x"), ("vy", "y"), ("vz", "z")):
         velocities.plot(t, tr[col], color=_COLOURS[d], lw=1.0, label=f"commanded v{d}")
     velocities.set_ylabel("mm/s")
@@ -102,27 +103,30 @@ def _draw_view(ax, tr, a: str, b: str, outline, result, label: str) -> None:
     ax.legend(fontsize=7, loc="best")
 
 
-def _draw_components(ax, tr, t, columns, dirs, title: str) -> None:
+def _draw_components(ax, tr, t, columns, dirs, title: str, plan) -> None:
     for col, d in zip(columns, dirs):
         colour = _COLOURS[d[-1]]
         ax.plot(t, tr[col], color=colour, lw=1.0, label=col)
-        sp = tr[f"sp_{d}"]
-        force_rows = np.isfinite(sp)
-        # a setpoint is drawn where the direction is force-controlled (its column holds the
-        # force); velocity setpoints share the column but not the unit, so they are left out
-        if force_rows.any() and _force_controlled(tr, d):
-            ax.plot(t, np.where(force_rows, sp, np.nan), color=colour, lw=0.8, ls="--", label=f"setpoint {d}")
+        # the setpoint column holds a force only in the moves that control `d` in force
+        rows = _force_rows(tr, d, plan)
+        if rows.any():
+            ax.plot(t, np.where(rows, tr[f"sp_{d}"], np.nan), color=colour, lw=0.8, ls="--",
+                    label=f"setpoint {d}")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, loc="upper right", ncol=2)
 
 
-def _force_controlled(tr, d: str) -> bool:
-    """Whether the setpoint column of ``d`` looks like a force: a velocity direction's setpoint
-    equals its commanded velocity."""
-    twist = {"x": "vx", "y": "vy", "z": "vz", "ax": "wx", "ay": "wy", "az": "wz"}[d]
-    sp, cmd = tr[f"sp_{d}"], tr[twist]
-    ok = np.isfinite(sp)
-    return bool(ok.any()) and not np.allclose(sp[ok], cmd[ok])
+def _force_rows(tr, d: str, plan) -> np.ndarray:
+    """The rows of the trace where direction ``d`` is force-controlled (from the plan)."""
+    if plan is None:
+        return np.zeros(len(tr), dtype=bool)
+    moves = tr["move"].astype(int)
+    forced = np.array([m.directions[d].mode == "force" if d in m.directions else False
+                       for m in plan.sequence] or [False])
+    inside = (moves >= 0) & (moves < len(forced))
+    out = np.zeros(len(tr), dtype=bool)
+    out[inside] = forced[moves[inside]]
+    return out
 
 
 def _move_end_rows(result, n: int) -> list[int]:
