@@ -14,7 +14,6 @@ unit of the wrong kind or a malformed range is a usage error (exit 2) saying wha
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from typing import Optional
@@ -24,7 +23,7 @@ from ..syntax import ast
 from ..units import UnknownUnit, describe, unit_info
 from .targets import USAGE_FILE, Target, Variables
 
-__all__ = ["Axis", "Sample", "parse_vary", "parse_sample", "literal"]
+__all__ = ["Axis", "Sample", "parse_vary", "parse_sample", "grid_values", "literal"]
 
 _VARY_FORMS = "write NAME=A..B:N (e.g. tilt=-3deg..3deg:13), NAME=V or NAME=V1,V2,..."
 _SAMPLE_FORMS = "write NAME=normal(MEAN,SD) or NAME=uniform(LOW,HIGH), e.g. friction=normal(0.1,0.02)"
@@ -68,9 +67,8 @@ class Sample:
 
 def literal(value: float, unit: Optional[str]) -> ast.Node:
     """The syntax node of a value in ``unit``, as the parser would build it for ``-3 deg``."""
-    text = repr(abs(value))
-    node = ast.Quantity(abs(value), unit, text)
-    return ast.Neg(node) if value < 0 or (value == 0 and math.copysign(1.0, value) < 0) else node
+    node = ast.Quantity(abs(value), unit, repr(abs(value)))
+    return ast.Neg(node) if value < 0 else node
 
 
 # ---- --vary ---------------------------------------------------------------------------------
@@ -79,7 +77,16 @@ def parse_vary(item: str, variables: Variables) -> Axis:
     """One ``--vary`` option, checked against the program's ``variables``."""
     name, body = _split(item, "--vary", _VARY_FORMS)
     target = variables.lookup(name)
-    where = f"--vary {item}"
+    values, unit = grid_values(body, target, where=f"--vary {item}")
+    return Axis(target, values, unit, item)
+
+
+def grid_values(body: str, target: Optional[Target] = None, where: str = "") -> tuple[tuple[float, ...], Optional[str]]:
+    """The values of ``A..B:N``, ``V`` or ``V1,V2,...`` and their unit (the first one written).
+
+    With a ``target`` the unit must fit it and the values its range.
+    """
+    where = where or body
     if ".." in body:
         span, colon, count = body.rpartition(":")
         if not colon or ".." not in span:
@@ -89,15 +96,16 @@ def parse_vary(item: str, variables: Variables) -> Axis:
         (low, high), unit = _same_unit([low_text, high_text], where, target)
         if n == 1 and low != high:
             raise _usage(f"{where}: one value cannot span {low_text}..{high_text}", "give N >= 2, or write NAME=V")
-        values = tuple(low + (high - low) * i / (n - 1) for i in range(n)) if n > 1 else (low,)
-        if n > 1:  # the ends exactly as written, whatever the rounding of the steps
-            values = (low, *values[1:-1], high)
+        # 12 significant digits: 0.3, not 0.30000000000000004, in the CSV; the ends as written
+        inner = tuple(float(f"{low + (high - low) * i / (n - 1):.12g}") for i in range(1, n - 1))
+        values = (low, *inner, high) if n > 1 else (low,)
     else:
         values, unit = _same_unit(body.split(","), where, target)
         values = tuple(values)
-    for v in values:
-        _in_range(v, unit, target, where)
-    return Axis(target, values, unit, item)
+    if target is not None:
+        for v in values:
+            _in_range(v, unit, target, where)
+    return values, unit
 
 
 def _count(text: str, where: str) -> int:
@@ -166,6 +174,8 @@ def _number(text: str, where: str) -> tuple[float, Optional[str]]:
         statements = parse(f"param __v = {text}", "<command line>").statements
     except CtlSyntaxError:
         statements = ()
+    except Exception:  # the parser tripping over a fragment is still the user's bad value
+        statements = ()
     node = statements[0].value if len(statements) == 1 and isinstance(statements[0], ast.ParamStmt) else None
     sign = 1.0
     if isinstance(node, ast.Neg):
@@ -180,13 +190,13 @@ def _number(text: str, where: str) -> tuple[float, Optional[str]]:
     return sign * float(node.value), node.unit
 
 
-def _same_unit(texts: list[str], where: str, target: Target) -> tuple[list[float], Optional[str]]:
+def _same_unit(texts: list[str], where: str, target: Optional[Target]) -> tuple[list[float], Optional[str]]:
     """The numbers of ``texts`` in one unit (the first one written; a bare number takes it)."""
     parsed = [_number(t, where) for t in texts]
     units = [u for _, u in parsed if u is not None]
     unit = units[0] if units else None
     info = unit_info(unit)
-    if info.dim not in target.dims:
+    if target is not None and info.dim not in target.dims:
         raise CtlError(Diagnostic(
             f"{where}: `{target.name}` is {target.dim_text()}, got {describe(info.dim)}",
             file=USAGE_FILE, hint=_unit_hint(target)))
