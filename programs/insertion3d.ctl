@@ -5,7 +5,7 @@ world insertion3d { tilt = (2 deg, -1.5 deg), offset = (0.5 mm, -0.5 mm) }
 
 robot {
     compliance { x: 0.2 mm/N  y: 0.2 mm/N  z: 0.2 mm/N
-                 ax: 0.00002 rad/(N*mm)  ay: 0.00002 rad/(N*mm)  az: 0.0001 rad/(N*mm) }
+                 ax: 0.0001 rad/(N*mm)  ay: 0.0001 rad/(N*mm)  az: 0.0001 rad/(N*mm) }
     rate 100 Hz
     limit force 80 N
 }

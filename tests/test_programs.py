@@ -15,7 +15,9 @@ PROGRAMS = sorted((ROOT / "programs").glob("*.ctl"))
 
 # contour.ctl and insertion.ctl are the DESIGN.md examples, kept exactly as written there (no
 # header); both end `done`, as their comments say.
-UNHEADED = {"contour.ctl": "done", "insertion.ctl": "done"}
+UNHEADED = {"contour.ctl": "done", "insertion.ctl": "done", "contour3d.ctl": "done"}
+PLANAR_FINAL = {"fx", "fy", "mz", "x", "y", "az"}
+SPATIAL_FINAL = {"fx", "fy", "fz", "mx", "my", "mz", "x", "y", "z", "ax", "ay", "az"}
 EXIT = {"done": 0, "fail": 1, "stopped": 3}
 
 
@@ -45,4 +47,4 @@ def test_program_runs_to_its_expected_outcome(path, tmp_path):
     assert summary["trace"] == str(trace) and trace.stat().st_size > 0
     for move in summary["moves"]:
         assert move["fired_line"] is not None
-        assert set(move["final"]) == {"fx", "fy", "mz", "x", "y", "az"}
+        assert set(move["final"]) in (PLANAR_FINAL, SPATIAL_FINAL)
