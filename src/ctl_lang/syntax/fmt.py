@@ -29,6 +29,7 @@ from __future__ import annotations
 import re
 from typing import NamedTuple, Optional
 
+from ..errors import source_lines
 from . import ast
 from .printer import cond_text, expr_text
 
@@ -60,7 +61,7 @@ _COMMENT_OR_STRING = re.compile(r'"[^"\n]*"?|#[^\n]*')
 def comments_of(text: str) -> list[Comment]:
     """Every ``#`` comment of ``text`` (a ``#`` inside a string is not one)."""
     out = []
-    for number, line in enumerate(text.splitlines(), 1):
+    for number, line in enumerate(source_lines(text), 1):  # the parser's lines
         if "#" not in line:
             continue
         for m in _COMMENT_OR_STRING.finditer(line):
@@ -254,7 +255,7 @@ def format_program(program: ast.Program, source: str | None = None) -> str:
         previous = stmt
     comments = comments_of(source) if source else []
     if comments:
-        lines = _with_comments(lines, comments, source.splitlines())
+        lines = _with_comments(lines, comments, source_lines(source))
     return "".join(line + "\n" for line in _print_lines(lines))
 
 

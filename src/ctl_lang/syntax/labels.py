@@ -14,7 +14,7 @@ import re
 
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from ..errors import Diagnostic
+from ..errors import Diagnostic, source_lines
 
 __all__ = ["diagnose", "EXAMPLES"]
 
@@ -144,7 +144,8 @@ def diagnose(exc: UnexpectedInput, text: str, path: str) -> Diagnostic:
 
     if isinstance(exc, UnexpectedEOF) or (isinstance(exc, UnexpectedToken) and exc.token.type == "$END"):
         expected = getattr(exc, "expected", None) or getattr(exc, "accepts", None) or set()
-        lines = text.splitlines() or [""]
+        # the parser's lines (split at \n only), the end of the text on the last one
+        lines = source_lines(text[:-1] if text.endswith("\n") else text) or [""]
         line = len(lines)
         col = len(lines[-1]) + 1
         if "RBRACE" in expected:
