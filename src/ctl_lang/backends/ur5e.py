@@ -458,14 +458,15 @@ class ArmBench:
     """The arm on a mount, a compliant wrist and tool at its flange, gravity along -z.
 
     The base stands at W's origin (W = the base frame here). ``flange_pos``/``flange_rot``: the
-    flange's start pose (default: pointing down, in front of the base); ``held``: the tool welded to the
+    flange's start pose (default: pointing down, in front of the base); ``obstacles``: MJCF
+    geoms for the world (give them the workpieces' bits, ``contype="2" conaffinity="1"``); ``held``: the tool welded to the
     world where it starts (six-direction contact through the wrist's compliance). ``step_period``
     runs one control period: the driver's command, then its servo at every physics step.
     """
 
     def __init__(self, servo: str = "computed_torque", flange_pos=(-0.45, -0.25, 0.15), flange_rot=None,
                  omega: float = 11.0, zeta: float = 0.75, rate: float = 100.0, held: bool = False,
-                 wrist: bool = True, compliance=BENCH_COMPLIANCE):
+                 wrist: bool = True, compliance=BENCH_COMPLIANCE, obstacles: str = ""):
         R = np.diag([1.0, -1.0, -1.0]) if flange_rot is None else np.asarray(flange_rot, dtype=float)
         self.driver = Ur5eDriver(omega=omega, zeta=zeta, servo=servo, base_pos=(0.0, 0.0, 0.0),
                                  base_quat=(1.0, 0.0, 0.0, 0.0),
@@ -476,7 +477,7 @@ class ArmBench:
         weld = ('<equality><weld body1="anchor" body2="tool" relpose="0 0 0 1 0 0 0" solref="0.005 1"/>'
                 '</equality>') if held else ""
         xml = (f'<mujoco><option timestep="{BENCH_TIMESTEP}" integrator="implicitfast"/>'
-               f'<worldbody>{bodies}{anchor}</worldbody><actuator>{motors}</actuator>{weld}</mujoco>')
+               f'<worldbody>{bodies}{anchor}{obstacles}</worldbody><actuator>{motors}</actuator>{weld}</mujoco>')
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         self.compliance = np.array(compliance)

@@ -1,0 +1,267 @@
+"""The UR5e arm (issue 10): its model, joint servos, Fig. 8 resolution, supervision, and the arm
+in the MuJoCo world under the executor. Short simulated times: each case runs well under a
+second of physics."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from ctl_lang.backends import ur5e, ur5e_model
+from ctl_lang.backends.ur5e import ArmBench
+
+OMEGA, ZETA = 11.0, 0.75
+
+
+def h_step(t: np.ndarray, omega: float = OMEGA, zeta: float = ZETA) -> np.ndarray:
+    """The unit step response of h(s) = w²/(s² + 2ζws + w²), ζ < 1."""
+    wd = omega * math.sqrt(1 - zeta * zeta)
+    return 1 - np.exp(-zeta * omega * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta * zeta) * np.sin(wd * t))
+
+
+def rise_10_90(t: np.ndarray, y: np.ndarray) -> float:
+    return float(t[np.argmax(y >= 0.9)] - t[np.argmax(y >= 0.1)])
+
+
+def joint_step(servo: str, joint: int, size: float = 0.1, seconds: float = 1.5):
+    """Step one joint's setpoint on the bench; the joints' motion relative to the step, per step."""
+    bench = ArmBench(servo=servo)
+    m, d, driver = bench.model, bench.data, bench.driver
+    q0 = np.array(driver.joints(d))
+    driver.q_d[joint] += size
+    rows = []
+    for _ in range(int(seconds / m.opt.timestep)):
+        driver.control(m, d)
+        mujoco.mj_step(m, d)
+        rows.append(np.array(driver.joints(d)) - q0)
+    t = np.arange(1, len(rows) + 1) * m.opt.timestep
+    return t, np.array(rows) / size
+
+
+# ---- the model ------------------------------------------------------------------------------------
+
+def test_mujoco_flange_pose_is_the_dh_forward_kinematics():
+    bodies, motors = ur5e_model.arm_mjcf()
+    model = mujoco.MjModel.from_xml_string(
+        f"<mujoco><worldbody>{bodies}</worldbody><actuator>{motors}</actuator></mujoco>")
+    data = mujoco.MjData(model)
+    flange = model.body("flange").id
+    rng = np.random.default_rng(7)
+    for _ in range(25):
+        q = rng.uniform(-2 * math.pi, 2 * math.pi, 6)
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        T = ur5e_model.forward_kinematics(q)
+        assert np.abs(data.xpos[flange] - T[:3, 3]).max() < 1e-6
+        assert np.abs(data.xmat[flange].reshape(3, 3) - T[:3, :3]).max() < 1e-6
+    assert model.nu == 6 and model.nv == 6
+    # the published masses, link by link
+    masses = [model.body_mass[model.body(name).id] for name in ur5e_model.BODY_NAMES]
+    assert masses == pytest.approx(ur5e_model.MASS)
+
+
+def test_stretched_arm_reaches_the_published_figure():
+    # arm out straight (q2 = q3 = 0): the flange lies a2 + a3 + wrist beyond the shoulder, about
+    # the published 850 mm reach
+    T = ur5e_model.forward_kinematics([0, 0, 0, 0, 0, 0])
+    shoulder = np.array([0.0, 0.0, ur5e_model.D[0]])
+    assert 0.80 < np.linalg.norm(T[:3, 3] - shoulder) < 0.95
+
+
+def test_start_ik_puts_the_flange_where_asked_elbow_up():
+    bench = ArmBench(flange_pos=(-0.5, 0.1, 0.2))
+    p, R = bench.flange()
+    assert np.abs(p - (-0.5, 0.1, 0.2)).max() < 1e-6
+    assert np.abs(R - np.diag([1.0, -1.0, -1.0])).max() < 1e-6
+    assert ur5e._elbow_up(bench.driver.q_d)
+    assert min(ur5e.singularity_factors(bench.driver.q_d).values()) > 0.3
+
+
+def test_singularity_factors_are_the_jacobian_determinant():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = rng.uniform(-3, 3, 6)
+        J, _ = ur5e._dh_jacobian(q)
+        f = ur5e.singularity_factors(q)
+        a2, a3 = ur5e_model.A[1], ur5e_model.A[2]
+        product = abs(a2 * a3) * f["elbow"] * f["wrist"] * f["shoulder"] * (abs(a2) + abs(a3))
+        assert abs(np.linalg.det(J)) == pytest.approx(product, rel=1e-9)
+
+
+# ---- joint servos -----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("joint", [1, 2])
+def test_computed_torque_joint_step_is_h_of_s(joint):
+    t, y = joint_step("computed_torque", joint)
+    reference = h_step(t)
+    mine = y[:, joint]
+    # the response is h(s)'s: overshoot and rise within 3 % of the analytic ones, and the whole
+    # curve within 0.5 % of the step (the remainder is the 1 ms integrator's, see README)
+    overshoot, overshoot_ref = mine.max() - 1, reference.max() - 1
+    assert abs(overshoot - overshoot_ref) < 0.03 * overshoot_ref + 0.002
+    assert rise_10_90(t, mine) == pytest.approx(rise_10_90(t, reference), rel=0.03)
+    assert np.abs(mine - reference).max() < 0.005
+    # decoupled: the other joints hardly move
+    assert np.abs(np.delete(y, joint, axis=1)).max() < 0.003
+
+
+def test_independent_servo_couples_the_joints():
+    t, y = joint_step("independent", 1)
+    others = np.abs(np.delete(y, 1, axis=1)).max(axis=0)
+    # a shoulder step drags the elbow and wrist 1 along by a tenth of it or more
+    assert others.max() > 0.1
+    # ... yet at its own start pose the stepped joint keeps about h(s)'s bandwidth
+    assert rise_10_90(t, y[:, 1]) == pytest.approx(rise_10_90(t, h_step(t)), rel=0.15)
+
+
+def test_resting_arm_holds_its_pose_and_the_wrist_reads_only_the_tool():
+    for servo in ("computed_torque", "independent"):
+        bench = ArmBench(servo=servo)
+        p0, _ = bench.flange()
+        for _ in range(100):
+            bench.step_period()
+        p, _ = bench.flange()
+        assert np.abs(p - p0).max() < 2e-6  # gravity (arm, wrist, tool) is compensated
+        # the wrist holds up the tool's 0.3 kg, nothing else (flange axes: z points down)
+        assert bench.wrench() == pytest.approx([0, 0, -0.3 * 9.81, 0, 0, 0], abs=1e-3)
+
+
+# ---- Fig. 8: the resolution ---------------------------------------------------------------------------
+
+def test_resolved_joint_motion_reproduces_the_commanded_flange_twist():
+    bench = ArmBench()
+    twist = np.array([0.03, -0.02, 0.015, 0.05, -0.08, 0.2])
+    driver = bench.driver
+    T = bench.period
+    poses = []
+    for _ in range(120):
+        bench.step_period(twist)
+        F = ur5e_model.forward_kinematics(driver.q_d)  # the base is at W's origin on the bench
+        poses.append((F[:3, 3].copy(), F[:3, :3].copy()))
+        assert driver.departure == 0.0
+    # the setpoint the servos get moves at the asked twist, period by period
+    errors = []
+    for (p0, R0), (p1, R1) in zip(poses, poses[1:]):
+        resolved = np.concatenate([(p1 - p0) / T, ur5e._log_so3(R1 @ R0.T) / T])
+        errors.append(np.linalg.norm(resolved - twist) / np.linalg.norm(twist))
+    assert max(errors) < 0.01
+    # and the arm follows: over the last half second the flange moves at the asked twist
+    start = bench.flange()
+    for _ in range(50):
+        bench.step_period(twist)
+    end = bench.flange()
+    moved = np.concatenate([(end[0] - start[0]) / 0.5, ur5e._log_so3(end[1] @ start[1].T) / 0.5])
+    assert np.linalg.norm(moved - twist) / np.linalg.norm(twist) < 0.01
+
+
+# ---- supervision ---------------------------------------------------------------------------------------
+
+def first_fault(twist_of, seconds: float, **bench_args):
+    """Run the bench with ``twist_of(R_WF)`` until ``check`` reports; the fault or None."""
+    bench = ArmBench(**bench_args)
+    for _ in range(int(seconds / bench.period)):
+        _, R = bench.flange()
+        bench.step_period(twist_of(R))
+        fault = bench.driver.check(bench.model, bench.data)
+        if fault:
+            return fault
+    return None
+
+
+def test_turning_wrist_3_past_360_degrees_is_a_joint_limit():
+    fault = first_fault(lambda R: np.r_[0, 0, 0, 2.5 * R[:, 2]], 3.0)
+    assert fault[0] == "joint limit"
+    assert "q6 (wrist 3)" in fault[1] and "±360°" in fault[1]
+
+
+def test_too_fast_a_turn_is_a_joint_speed_limit():
+    fault = first_fault(lambda R: np.r_[0, 0, 0, 4.0 * R[:, 2]], 0.1)
+    assert fault[0] == "joint speed limit"
+    assert "q6 (wrist 3)" in fault[1] and "180°/s" in fault[1]
+
+
+def test_tilting_into_the_wrist_singularity_stops_the_arm():
+    fault = first_fault(lambda R: np.r_[0, 0, 0, -0.3 * R[:, 0]], 8.0)
+    assert fault[0] == "singularity"
+    assert "wrist 2 (q5)" in fault[1]
+
+
+def test_leaving_the_reach_stops_the_arm():
+    fault = first_fault(lambda R: np.r_[-0.2, -0.1, 0, 0, 0, 0], 3.0)
+    assert fault[0] == "reach"
+    assert "850 mm" in fault[1]
+
+
+def test_a_link_touching_the_world_stops_the_arm():
+    # a block under the flange (its top 100 mm below the flange face); the flange goes down
+    block = ('<geom name="block" type="box" size="0.1 0.1 0.05" pos="-0.45 -0.25 0.0" '
+             'contype="2" conaffinity="1"/>')
+    fault = first_fault(lambda R: np.r_[0.0, 0.0, -0.1, 0, 0, 0], 1.5, obstacles=block)
+    assert fault[0] == "collision"
+    assert "link 6" in fault[1] and "touches `block`" in fault[1]
+
+
+def test_the_figures_are_sane_when_nothing_is_wrong():
+    assert first_fault(lambda R: np.r_[0.02, 0.0, 0.0, 0, 0, 0.1], 0.5) is None
+
+
+# ---- the coupling figure ----------------------------------------------------------------------------------
+
+def test_force_step_coupling_is_smaller_with_computed_torque():
+    ct = ur5e.force_step("computed_torque", ur5e.COUPLING_POSES[0], direction=0, duration=0.8)
+    ind = ur5e.force_step("independent", ur5e.COUPLING_POSES[0], direction=0, duration=0.8)
+    for result in (ct, ind):
+        assert result["final"] == pytest.approx(ur5e.COUPLING_STEP, rel=0.05)
+    assert ct["coupling"] < ind["coupling"]
+    assert ct["coupling"] < 0.03
+
+
+# ---- in the MuJoCo world, under the executor ------------------------------------------------------------
+
+PRESS = """
+world wall3d { gap = 5 mm }
+robot {
+    arm ARM
+    compliance { x: 0.32 mm/N  y: 0.32 mm/N  z: 0.32 mm/N
+                 ax: 0.00002 rad/(N*mm)  ay: 0.00002 rad/(N*mm)  az: 0.0001 rad/(N*mm) }
+    rate 100 Hz
+    limit force 60 N
+}
+frame tool { origin at tool  orientation fixed to tool }
+move compliantly in tool {
+    x:  velocity 0 mm/s
+    y:  velocity 0 mm/s
+    z:  force 10 N using PI
+    ax: force 0 N*mm
+    ay: force 0 N*mm
+    az: velocity 0 rad/s
+} until time > 1.5 s => done
+"""
+
+
+def run_press(arm: str):
+    from ctl_lang import compile_program
+    from ctl_lang.backends.mujoco_world import MujocoBackend
+    from ctl_lang.runtime import execute
+    plan = compile_program(PRESS.replace("ARM", arm), "press.ctl")
+    backend = MujocoBackend()
+    result = execute(plan, backend, watchdog=0)
+    joints = backend.read().joints
+    backend.close()
+    return result, joints
+
+
+def test_the_arm_presses_on_wall3d_like_the_ideal_robot():
+    arm, arm_joints = run_press("ur5e")
+    point, point_joints = run_press("point")
+    assert arm.outcome == "done" and point.outcome == "done"
+    assert len(arm_joints) == 6 and point_joints == ()
+    fz_arm = np.asarray(arm.trace["fz"])
+    fz_point = np.asarray(point.trace["fz"])
+    assert abs(fz_arm[0]) < 0.05  # at rest, before contact, the sensor reads nothing
+    assert fz_arm[-1] == pytest.approx(10.0, abs=0.2)  # at the setpoint
+    # the same force history as on the ideal robot, within a few percent of the setpoint
+    assert np.abs(fz_arm - fz_point).max() < 0.05 * 10.0
