@@ -53,6 +53,7 @@ frame 6). SI units throughout (the backend converts at the protocol).
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 from typing import Any, Optional
 
 import mujoco
@@ -213,6 +214,8 @@ class Ur5eDriver:
         self._acc = np.zeros(model.nv)
         self._res = np.zeros(model.nv)
         self._speed_limit = np.array(JOINT_SPEED)
+        self._eye = np.eye(6)
+        self._views_of = None
         self._weights = np.array([1.0, 1.0, 1.0, ROTATION_LENGTH, ROTATION_LENGTH, ROTATION_LENGTH])
         self._gravity = np.array(model.opt.gravity, dtype=float)
         self._subtree_mass = float(model.body_subtreemass[self._base])
@@ -284,7 +287,7 @@ class Ur5eDriver:
             self.departure = 0.0
         else:  # damped least squares, the damping growing towards the singularity
             lam2 = (DAMPING_MAX * (1.0 - self.nearness / DAMPING_MARGIN)) ** 2
-            dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + lam2 * np.eye(6), dxw)
+            dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + lam2 * self._eye, dxw)
             asked = math.sqrt(float(dxw @ dxw))
             miss = Jw @ dq - dxw
             self.departure = math.sqrt(float(miss @ miss)) / asked if asked > _MIN_MOTION else 0.0
@@ -295,16 +298,27 @@ class Ur5eDriver:
 
     def control(self, model, data) -> None:
         """Joint torques for the coming physics step (into the motors' ``ctrl``)."""
-        ds = self._ds
-        acc = self.kp * (self.q_d - data.qpos[self._qs]) - self.kd * data.qvel[ds]
+        if data is not self._views_of:
+            self._view(data)
+        v = self._views
+        acc = self.kp * (self.q_d - v.q) - self.kd * v.qd
         if self.servo == "computed_torque":
-            self._acc[:] = data.qacc  # the wrist's dofs keep their last accelerations
-            self._acc[ds] = acc
+            self._acc[:] = v.qacc  # the wrist's dofs keep their last accelerations
+            self._acc[self._ds] = acc
             mujoco.mj_mulM(model, data, self._res, self._acc)
-            tau = self._res[ds] + data.qfrc_bias[ds]
+            tau = self._res[self._ds] + v.bias
         else:
             tau = self.inertia_nominal * acc + self.gravity_torque(model, data)
-        data.ctrl[self._as] = tau - data.qfrc_constraint[ds] - data.qfrc_passive[ds]
+        v.ctrl[:] = tau - v.constraint - v.passive
+
+    def _view(self, data) -> None:
+        """Views of the arm's slices of ``data`` (its arrays never move), made once: the servo
+        runs every physics step and each attribute lookup on MjData costs a wrapper."""
+        v = SimpleNamespace()
+        v.q, v.qd, v.qacc = data.qpos[self._qs], data.qvel[self._ds], data.qacc
+        v.bias, v.constraint = data.qfrc_bias[self._ds], data.qfrc_constraint[self._ds]
+        v.passive, v.ctrl = data.qfrc_passive[self._ds], data.ctrl[self._as]
+        self._views, self._views_of = v, data
 
     def gravity_torque(self, model, data) -> np.ndarray:
         """The joint torques that hold up everything the arm carries (its links, wrist and tool)."""
