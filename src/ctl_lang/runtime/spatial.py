@@ -142,9 +142,12 @@ class SpatialRunner(_Runner):
 
     # ---- the compliance the frame sees ---------------------------------------------------------
     def _decoupler(self, force_idx: list[int]):
-        """``update(R_rel, offset) -> rows``: the rows of ``C_FF`` for the force directions,
-        recomputed only when the frame has turned (or its origin moved) against the tool."""
-        comp, centre = self._compliance, self._centre
+        """``rows(R_rel, offset) -> C_FF``: the rows of the task-frame compliance between the
+        force directions, recomputed (numpy, a few µs) only when the frame has turned against
+        the tool by more than ``_RECOMPUTE`` or its origin has moved 1 mm against the tip."""
+        import numpy as np
+        tip = np.array(task_compliance(self._compliance, self._centre))  # tool axes, at the tip
+        idx = np.array(force_idx)
         state = {"key": None, "rows": None}
 
         def rows(R_rel: tuple, offset) -> list:
@@ -154,9 +157,16 @@ class SpatialRunner(_Runner):
                 if (max(abs(a - b) for a, b in zip(R_rel, Rk)) < _RECOMPUTE
                         and (offset is None or max(abs(a - b) for a, b in zip(offset, ok)) < 1.0)):
                     return state["rows"]
-            M = [list(R_rel[0:3]), list(R_rel[3:6]), list(R_rel[6:9])]
-            Cm = task_compliance(comp, centre, M, offset)
-            state["rows"] = [[Cm[i][j] for j in force_idx] for i in force_idx]
+            C = tip
+            if offset is not None:  # about the frame origin: S(o − tip)ᵀ·C·S(o − tip)
+                Sh = np.eye(6)
+                x, y, z = offset
+                Sh[3:, :3] = ((0.0, -z, y), (z, 0.0, -x), (-y, x, 0.0))
+                C = Sh.T @ C @ Sh
+            Rb = np.zeros((6, 6))
+            Rb[:3, :3] = Rb[3:, 3:] = np.reshape(R_rel, (3, 3))
+            C = Rb.T @ C @ Rb
+            state["rows"] = C[np.ix_(idx, idx)].tolist()
             state["key"] = (R_rel, offset if offset is not None else (0.0, 0.0, 0.0))
             return state["rows"]
         return rows
