@@ -130,6 +130,24 @@ def _contour_line(contour: dict) -> str:
             f"(modelled with the world's loop; eq. 25: {eq25}); {verdict}")
 
 
+def _coupled(matrix) -> bool:
+    """Whether a 6x6 compliance has off-diagonal terms (a centre away from the frame origin,
+    or a frame turned against the tool)."""
+    return any(abs(matrix[i][j]) > 1e-12 * max(abs(matrix[i][i]), abs(matrix[j][j]))
+               for i in range(6) for j in range(6) if i != j)
+
+
+def _matrix_lines(matrix) -> list[str]:
+    """The task-frame compliance as a table (mm/N, rad/(N*mm), and 1/N between them)."""
+    names = ("x", "y", "z", "ax", "ay", "az")
+    out = ["  compliance in the task frame at the move's start (rows: deflection; columns: force, "
+           "moment; mm/N, 1/N, rad/(N*mm)); the force block decouples the laws:"]
+    out.append("      " + "".join(f"{n:>11}" for n in names))
+    for n, row in zip(names, matrix):
+        out.append(f"    {n:<2}" + "".join(f"{v:>11.4g}" for v in row))
+    return out
+
+
 def format_plan(plan) -> str:
     """The plan as a person reads it: a header, then one table per move in execution order."""
     r = plan.robot
@@ -138,9 +156,15 @@ def format_plan(plan) -> str:
              f"{_g(r.rate)} Hz"]
     comp = ", ".join(f"{k} {_g(v)}" for k, v in r.compliance.items())
     lines.append(f"  compliance {comp} (mm/N, rotations rad/(N*mm))")
+    if getattr(r, "compliance_centre", None):
+        lines.append(f"  compliance centre at ({', '.join(_g(v) for v in r.compliance_centre)}) mm from the tool tip, "
+                     f"tool axes; arm {r.arm}")
+    elif getattr(plan.world, "space", "planar") == "spatial":
+        lines.append(f"  arm {r.arm}")
     limits = ", ".join(f"{k} {_g(v)}" for k, v in r.limits.items() if v is not None)
     if limits:
         lines.append(f"  limits {limits}")
+    shown_matrix = None
     for i, move in enumerate(plan.sequence, 1):
         lines.append("")
         lines.append(f"move {i}: task {move.task}, line {move.line} (frame {move.frame.name}, "
@@ -151,6 +175,10 @@ def format_plan(plan) -> str:
         widths = [max(len(row[c]) for row in rows) for c in range(5)]
         for row in rows:
             lines.append(("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths))).rstrip())
+        matrix = getattr(move, "compliance_matrix", None)
+        if matrix is not None and _coupled(matrix) and matrix != shown_matrix:
+            lines.extend(_matrix_lines(matrix))
+            shown_matrix = matrix
         for d in move.directions.values():
             if d.predictions:
                 lines.append(f"  {d.name}: {_predictions(d)}")
