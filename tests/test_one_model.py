@@ -1,8 +1,8 @@
 # test_one_model.py - the compiler's predictions against the loop the pymunk world runs (issue 12)
 """DESIGN.md §4 "One model": what ``ctl compile`` predicts is what ``ctl run`` does.
 
-* Force steps: for 18 loop configurations (compliance 0.1-1 mm/N, rate 25-250 Hz, I and PI at
-  0.5-4x the design rule, two position loops, the damper changed or the delay set in some) the
+* Force steps: for 20 loop configurations (compliance 0.1-1 mm/N, rate 25-250 Hz, I and PI at
+  0.5-4x the design rule, two position loops, the damper changed, the delay or a resolution set in some) the
   compiler's 90 % rise, overshoot and 2 % settling are compared with a step simulated in the
   pymunk world with the runtime's own laws: within 10 %. At 0.95x and 1.05x of the compiler's
   stability boundary the simulated loop decays and grows, as the compiler says.
@@ -65,6 +65,9 @@ CONFIGS = [
     ("PI", 4.0, 0.32, 250, B, ""),
     ("PI", 1.0, 0.32, 50, B, "damping 20 ms"),
     ("PI", 2.0, 0.32, 50, A, "delay 20 ms"),
+    # with a position resolution the servos interpolate the setpoint over the period
+    ("PI", 1.0, 0.32, 50, A, "resolution 0.001 mm"),
+    ("I", 2.0, 1.0, 25, A, "resolution 0.001 mm"),
 ]
 
 
@@ -139,10 +142,12 @@ def test_force_step_as_predicted(config):
 
 
 def _decays(y: list[float]) -> bool:
+    """The error at the end is half of what it was early on, or down to the floor that a
+    position resolution's limit cycle leaves (2 % of the step)."""
     n = len(y)
     early = max(abs(v - 1.0) for v in y[n // 6: n // 3])
     late = max(abs(v - 1.0) for v in y[2 * n // 3:])
-    return late < 0.5 * early
+    return late < 0.5 * early or late < 0.02
 
 
 @pytest.mark.parametrize("config", CONFIGS, ids=_ids)
@@ -151,7 +156,8 @@ def test_stability_boundary_as_predicted(config):
     y_plan, robot = plan.sequence[0].directions["y"], plan.robot
     margin = y_plan.predictions["stability"]["gain_margin"]
     assert margin < 999, "the model finds a finite boundary in every configuration here"
-    model = stability.LoopModel(robot.omega, robot.zeta, robot.period, robot.delay, robot.damping)
+    model = stability.LoopModel(robot.omega, robot.zeta, robot.period, robot.delay, robot.damping,
+                                hold="ramp" if robot.resolution > 0 else "step")  # as the compiler's
     law_type, gains = stability.law_gains(y_plan.law)
     for factor, expect_decay in ((0.95, True), (1.05, False)):
         scaled = tuple(g * margin * factor for g in gains)

@@ -738,7 +738,7 @@ class Lowerer:
         # the frame's orientation against the contact
         kind = "track" if plan.mode == "track" else "force"
         model = stability.LoopModel(self.robot.omega, self.robot.zeta, self.robot.period, self.robot.delay,
-                                    self.robot.damping, kind)
+                                    self.robot.damping, kind, _hold(self.robot))
         key = (law_type, gains, model)
         if key not in self._stability_cache:
             result = stability.analyse(law_type, gains, model)
@@ -904,7 +904,7 @@ class Lowerer:
         pieces, _, stylus = arcs
         r = self.robot
         model = predict.ContourModel(stability.law_gains(f.law), f.compliance, stability.law_gains(tr.law),
-                                     r.omega, r.zeta, r.period, r.delay, r.damping, stylus)
+                                     r.omega, r.zeta, r.period, r.delay, r.damping, stylus, _hold(r))
         key = ("contour", tuple(pieces), speed, force, model)
         if key not in self._stability_cache:
             self._stability_cache[key] = predict.contour_errors(pieces, speed, force, model)
@@ -981,6 +981,12 @@ def _space_of(program: ast.Program) -> str:
 def _default_compliance(space: str) -> dict[str, float]:
     names = SPATIAL_DIRECTIONS if space == "spatial" else PLANAR_DIRECTIONS
     return {d: DEFAULT_ROTATIONAL_COMPLIANCE if is_rotation(d) else DEFAULT_TRANSLATIONAL_COMPLIANCE for d in names}
+
+
+def _hold(robot: RobotPlan) -> str:
+    """How the world's joint servos take the setpoint: held (``step``), or interpolated over the
+    period (``ramp``) when they work in encoder counts (a position resolution; docs/laws.md)."""
+    return "ramp" if robot.resolution > 0 else "step"
 
 
 def _constant(node: ast.Node) -> float:

@@ -127,6 +127,7 @@ class ContourModel(NamedTuple):
     delay: int = 0
     damping: float = 0.0
     stylus_radius: float = 0.0
+    hold: str = "step"  # how the setpoint reaches the position loop (stability.LoopModel.hold)
 
 
 def contour_errors(pieces, speed: float, force: float, model: ContourModel, lead_in: float = 3.0,
@@ -140,7 +141,7 @@ def contour_errors(pieces, speed: float, force: float, model: ContourModel, lead
     from .stability import LoopModel, _plant
 
     T = model.period
-    Phi, Gam, _ = _plant(LoopModel(model.omega, model.zeta, T))
+    Phi, Gam, _ = _plant(LoopModel(model.omega, model.zeta, T, hold=model.hold))
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = Phi
     g0, g1, g2 = Gam[0][0], Gam[1][0], Gam[2][0]
     c, tau, k0 = model.compliance, model.damping, 1.0 / model.compliance

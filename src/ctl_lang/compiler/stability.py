@@ -69,7 +69,9 @@ class LoopModel:
     a time constant τ (s), so that the sensor reads ``k0·(δ + τ·dδ/dt)`` (0: a pure spring);
     ``kind``: ``force`` (the loop of a force direction) or ``track`` (the frame's orientation
     loop of a tracking direction, which neither h(s) nor the delay enters: see the module
-    docstring).
+    docstring); ``hold``: ``step`` (the position setpoint steps at ``t_k`` and is held) or
+    ``ramp`` (the joint servos interpolate it linearly from the last setpoint to the new one over
+    the period, as the pymunk world's do when a position resolution is set).
     """
 
     omega: float
@@ -78,6 +80,7 @@ class LoopModel:
     delay: int = 0
     damping: float = 0.0
     kind: str = "force"
+    hold: str = "step"  # step: the setpoint steps at t_k; ramp: it is interpolated over the period
 
 
 @dataclass(frozen=True)
@@ -234,6 +237,16 @@ def _plant(model: LoopModel) -> tuple[Matrix, Matrix, list[float]]:
     if model.kind == "track":
         return [[1.0]], [[T]], [1.0]
     w, z = model.omega, model.zeta
+    if model.hold == "ramp":
+        # states (p, ṗ, u, r): h(s) driven by the setpoint u ramping at r = the commanded velocity
+        # from the last setpoint, which it reaches T later
+        M = [[0.0, 1.0, 0.0, 0.0], [-w * w, -2.0 * z * w, w * w, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 4]
+        E = _expm([[x * T for x in row] for row in M])
+        Phi = [[1.0, 0.0, 0.0],
+               [E[0][2], E[0][0], E[0][1]],
+               [E[1][2], E[1][0], E[1][1]]]
+        Gamma = [[T], [E[0][3]], [E[1][3]]]
+        return Phi, Gamma, [0.0, 1.0, model.damping]
     M = [[0.0, 1.0, 0.0], [-w * w, -2.0 * z * w, w * w], [0.0, 0.0, 0.0]]
     E = _expm([[x * T for x in row] for row in M])
     Phi = [[1.0, 0.0, 0.0],
