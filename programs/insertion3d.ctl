@@ -24,8 +24,8 @@ task insert {
         ay: force 0 N*mm
         az: velocity 0 rad/s
     } until {
-        z force > 8 N for 0.1 s => next   # landed on the chamfer or the edge
-        z position > 6 mm       => next   # or slid straight into the mouth (gap 5 mm)
+        z force > 8 N for 0.1 s => next  # landed on the chamfer or the edge
+        z position > 6 mm       => next  # or slid straight into the mouth (gap 5 mm)
     }
 
     move compliantly in peg {
@@ -36,9 +36,9 @@ task insert {
         ay: force 0 N*mm
         az: velocity 0 rad/s
     } until {
-        z position > 43 mm      => done   # 38 mm below the mouth
-        z force > 40 N          => fail "jammed"
-        time > 20 s             => fail "timeout"
+        z position > 43 mm => done  # 38 mm below the mouth
+        z force > 40 N     => fail "jammed"
+        time > 20 s        => fail "timeout"
     }
 }
 

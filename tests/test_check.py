@@ -36,7 +36,9 @@ def test_example_programs_check_without_warnings(program):
     text = program.read_text(encoding="utf-8")
     checked = ok(text)
     assert checked.warnings == []
-    assert checked.space == "planar" and checked.directions == ("x", "y", "az")
+    spatial = "3d" in program.stem  # the spatial examples run in the 3-D worlds
+    assert checked.space == ("spatial" if spatial else "planar")
+    assert checked.directions == (("x", "y", "z", "ax", "ay", "az") if spatial else ("x", "y", "az"))
 
 
 def test_params_get_canonical_values():

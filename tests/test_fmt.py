@@ -132,8 +132,8 @@ def test_trailing_comments_of_consecutive_lines_line_up():
         "}\n")
 
 
-# The two programs of DESIGN.md are kept exactly as written there (hand-aligned comments).
-AS_IN_DESIGN = {"contour.ctl", "insertion.ctl"}
+# The programs of DESIGN.md are kept exactly as written there (hand-aligned comments).
+AS_IN_DESIGN = {"contour.ctl", "insertion.ctl", "contour3d.ctl"}
 
 
 @pytest.mark.parametrize("path", sorted(p for p in (ROOT / "programs").glob("*.ctl") if p.name not in AS_IN_DESIGN),

@@ -111,8 +111,27 @@ def _robot_item(item) -> str:
 
 
 def _robot(s: ast.RobotStmt, level: int) -> list[_Line]:
-    body = [_Line(level + 1, _robot_item(i), i.span.line) for i in s.items]
+    body = []
+    for item in s.items:
+        if isinstance(item, ast.Compliance) and (len(item.per_direction) > 3 or item.centre is not None):
+            body.extend(_spatial_compliance(item, level + 1))
+        else:
+            body.append(_Line(level + 1, _robot_item(item), item.span.line))
     return _block(level, "robot", s, body)
+
+
+def _spatial_compliance(item: ast.Compliance, level: int) -> list[_Line]:
+    """Six compliances (and a centre) as DESIGN.md writes them: translations on the first line,
+    rotations on the next, the centre last, aligned after the brace."""
+    groups = [[d for d in item.per_direction if not d.direction.startswith("a")],
+              [d for d in item.per_direction if d.direction.startswith("a")]]
+    texts = [("  ".join(f"{d.direction}: {expr_text(d.value)}" for d in g), g[0].span.line) for g in groups if g]
+    if item.centre is not None:
+        texts.append((f"centre at {expr_text(item.centre)}", item.centre.span.line))
+    head, pad = "compliance { ", " " * len("compliance { ")
+    lines = [_Line(level, (head if k == 0 else pad) + text + (" }" if k == len(texts) - 1 else ""), line)
+             for k, (text, line) in enumerate(texts)]
+    return lines
 
 
 def _param(s: ast.ParamStmt, level: int) -> list[_Line]:
