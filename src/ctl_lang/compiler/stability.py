@@ -1,17 +1,21 @@
 # stability.py - the external loop in discrete time: closed-loop poles, gain margin, step response
-"""Stability of one external force or tracking loop at the control rate.
+"""Stability of one external force or tracking loop at the control rate, and its force step.
 
-The model (the runtime and the pymunk world implement exactly this, see ``docs/laws.md``):
+The model is the loop the runtime and the pymunk world execute (``docs/laws.md``, "One model"):
 
-* the law runs every ``T = 1/rate`` seconds on the measurement taken at ``t_k`` and its output
-  ``v_k`` (a velocity) is sent in the same tick (``delay`` ticks of computation delay, 0 by
-  default: the paper's robot has negligible dead time, §5);
+* the law runs every ``T = 1/rate`` seconds on the measurement taken at ``t_k``; its output
+  ``v_k`` (a velocity) is sent ``delay`` ticks later (0 by default: the paper's robot has
+  negligible dead time, §5; ``robot { delay … }`` for a real controller);
 * the robot integrates it into a position setpoint, ``x_d,k+1 = x_d,k + T·v_k``, applied as a
-  **step** at ``t_k`` and held over the period (zero-order hold on the position, as the paper's
-  controller sends position setpoints to the joint controllers);
-* the position loop ``h(s) = ω²/(s² + 2ζω s + ω²)`` follows the held setpoint: sampled with a
-  zero-order hold on its input, ``Z_zoh{h(s)}``. From ``v`` to the position the plant is
-  ``Z_zoh{h(s)}·T·z/(z − 1)`` (the accumulator includes this tick's command) ``= T·Z{h(s)/s}``;
+  **step** at ``t_k`` and held over the period (``hold = "step"``), or — when the joint servos
+  work in encoder counts (a position resolution) — interpolated linearly from the last
+  setpoint to the new one over the period (``hold = "ramp"``);
+* the position loop ``h(s) = ω²/(s² + 2ζω s + ω²)`` follows that setpoint exactly (the matrix
+  exponential of h(s) with the held or ramping input over one period);
+* the sensor reads the compliance's spring **and damper**, ``F = k0·(δ + τ·dδ/dt)`` with ``τ``
+  the robot's ``damping`` (5.6 ms by default), ``δ`` the flange's travel into the contact: in
+  contact the tool rests on the workpiece, so its mass does not enter (measured: the world's
+  force steps agree with this model to 1e-4 of the step while contact holds);
 * contact stiffness ``k0`` times the law's compliance ``c = 1/k0`` is 1 (the laws are normalised,
   paper eq. 8, 11), so the loop depends on the gains and the robot only.
 
@@ -23,14 +27,20 @@ Laws in velocity form (``e_k = F_d − F_k``):
   as the error form, so the same verdicts; only the response to a setpoint step differs)
 * state feedback: ``u_k = g1·e_k − g2·(F_k − F_{k−1})/T − g3·(F_k − 2F_{k−1} + F_{k−2})/T²``
 
-A tracking loop is checked with the same structure and gain 1: the measured direction of motion
-follows the commanded one through the position loop.
+A **tracking** loop (``kind = "track"``) is the task frame's orientation against the contact:
+the estimate θ is the angle between the frame and the direction the tool moves along the
+workpiece (or the contact force's), which the contact sets, not h(s); the executor turns the
+frame by ``T·ω_k`` at once (only the twist it sends is delayed). So ``φ_{k+1} = φ_k + T·ω_k``,
+``θ_k = ψ − φ_k``: I is stable below ``ki = 2/T`` (100 /s at 50 Hz; measured in the contour
+world: stable at 95 /s, contact lost at 105 /s).
 
 Verdict: stable when every closed-loop pole has ``|z| < 1``. The *gain margin* is the factor by
 which all gains of the law could grow before a pole leaves the unit circle (found by bisection);
-below :data:`NEARLY_UNSTABLE_MARGIN` the design is called nearly unstable. The spectral radius
-is reported but not used for that verdict: at 50 Hz any slow integrating loop has ``|z|`` close
-to 1 (the paper's own designs give 0.95–0.98) because it is slow, not because it is fragile.
+at or below :data:`NEARLY_UNSTABLE_MARGIN` the design is called nearly unstable. Every loop is
+also analysed with one more tick of delay than configured (a real controller's worst case):
+:attr:`StabilityResult.margin_one_more_tick`. The spectral radius is reported but not used for
+that verdict: at 50 Hz any slow integrating loop has ``|z|`` close to 1 (the paper's own designs
+give 0.95–0.98) because it is slow, not because it is fragile.
 
 Plain Python only: ``ctl check`` runs this for every force and tracking direction and must start
 fast, so no numpy (nor scipy) is imported here. The matrices are at most 6×6: the matrix
