@@ -43,17 +43,17 @@ from .errors import CtlSemanticError, CtlUnitError, Diagnostic
 from .expr import DimensionError, Value, evaluate, infer, is_constant
 from .syntax import ast
 from .syntax.printer import expr_text
+from .space import PERPENDICULAR, SPATIAL
+from .space import SPACES as _SPACES
 from .units import Dim, describe
 
 __all__ = ["Checked", "check", "Want", "WORLDS", "LAWS", "ROBOT", "SPACES", "TRANSLATIONS",
            "ROTATIONS", "setpoint_want", "measure_dim", "BUILTIN_WORLD_SPACE"]
 
-SPACES = {"planar": ("x", "y", "az"), "spatial": ("x", "y", "z", "ax", "ay", "az")}
-TRANSLATIONS = frozenset({"x", "y", "z"})
-ROTATIONS = frozenset({"ax", "ay", "az"})
+SPACES = {name: space.directions for name, space in _SPACES.items()}
+TRANSLATIONS = frozenset(SPATIAL.translations)
+ROTATIONS = frozenset(SPATIAL.rotations)
 BUILTIN_WORLD_SPACE = "planar"
-#: The translations perpendicular to each rotation's axis, in right-handed order.
-PERPENDICULAR = {"ax": ("y", "z"), "ay": ("z", "x"), "az": ("x", "y")}
 
 
 class Want(NamedTuple):

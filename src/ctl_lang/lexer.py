@@ -18,6 +18,8 @@ from pygments.lexer import RegexLexer, bygroups, words
 from pygments.token import (Comment, Keyword, Name, Number, Operator, Punctuation, String, Text,
                             Whitespace)
 
+from .space import SPATIAL
+
 __all__ = ["CtlLexer", "STATEMENT_KEYWORDS", "KEYWORDS", "DIRECTIONS", "LAWS", "MEASURES",
            "FUNCTIONS", "OUTCOMES", "UNIT_PATTERN"]
 
@@ -25,10 +27,11 @@ STATEMENT_KEYWORDS = ("world", "robot", "param", "frame", "task", "run", "move")
 KEYWORDS = (
     "compliantly", "in", "until", "using", "track", "on", "for", "and", "or", "not",
     "origin", "at", "orientation", "tracked", "fixed", "to", "tool", "constrain", "feedforward",
-    "position_loop", "compliance", "rate", "resolution", "noise", "limit", "torque",
+    "position_loop", "compliance", "rate", "resolution", "noise", "limit", "torque", "damping", "delay",
+    "arm", "servo", "centre",
 )
 OUTCOMES = ("next", "done", "fail")
-DIRECTIONS = ("x", "y", "z", "ax", "ay", "az")
+DIRECTIONS = SPATIAL.directions
 LAWS = ("I", "PI", "state_feedback")
 # `force` and `velocity` are both direction kinds and measurements; one token class for both
 MEASURES = ("force", "velocity", "position", "displacement", "distance", "time")

@@ -12,14 +12,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
+from ..space import PLANAR, SPATIAL
 from ..syntax import ast
 from ..syntax.printer import cond_text, expr_text
 
 __all__ = ["LawPlan", "DirectionPlan", "FramePlan", "FeedforwardPlan", "UntilPlan", "MovePlan",
            "RobotPlan", "WorldPlan", "Warning_", "TaskPlan", "PLANAR_DIRECTIONS", "is_rotation"]
 
-PLANAR_DIRECTIONS = ("x", "y", "az")
-SPATIAL_DIRECTIONS = ("x", "y", "z", "ax", "ay", "az")
+PLANAR_DIRECTIONS = PLANAR.directions
+SPATIAL_DIRECTIONS = SPATIAL.directions
 
 
 def is_rotation(direction: str) -> bool:

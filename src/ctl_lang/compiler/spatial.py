@@ -29,10 +29,12 @@ from __future__ import annotations
 import math
 from typing import Optional, Sequence
 
+from ..space import SPATIAL
+
 __all__ = ["DIRECTIONS", "rotation_xyz", "angles_xyz", "task_compliance", "couplings",
            "matmul", "transpose"]
 
-DIRECTIONS = ("x", "y", "z", "ax", "ay", "az")
+DIRECTIONS = SPATIAL.directions
 
 Matrix = list[list[float]]
 

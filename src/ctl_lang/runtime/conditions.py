@@ -36,12 +36,13 @@ __all__ = ["SLOT_TIME", "SLOT_DISTANCE", "SLOT_FORCE", "SLOT_VELOCITY", "SLOT_PO
            "SLOT_DISPLACEMENT", "SLOT_THETA", "N_SLOTS", "slot_of", "compile_cond", "UntilSet"]
 
 SLOT_TIME, SLOT_DISTANCE = 0, 1
-SLOT_FORCE = {"x": 2, "y": 3, "az": 4}
-SLOT_VELOCITY = {"x": 5, "y": 6, "az": 7}
-SLOT_POSITION = {"x": 8, "y": 9, "az": 10}
-SLOT_DISPLACEMENT = {"x": 11, "y": 12, "az": 13}
-SLOT_THETA = 14  # the tracking estimate of this tick (for the trace)
-N_SLOTS = 15
+# the planar slots (space.py numbers them for any space)
+SLOT_FORCE = {d: PLANAR.slot(d, "force") for d in PLANAR.directions}
+SLOT_VELOCITY = {d: PLANAR.slot(d, "velocity") for d in PLANAR.directions}
+SLOT_POSITION = {d: PLANAR.slot(d, "position") for d in PLANAR.directions}
+SLOT_DISPLACEMENT = {d: PLANAR.slot(d, "displacement") for d in PLANAR.directions}
+SLOT_THETA = PLANAR.slot_theta  # the tracking estimate of this tick (for the trace)
+N_SLOTS = PLANAR.n_slots
 
 _BY_QUANTITY = {"force": SLOT_FORCE, "velocity": SLOT_VELOCITY, "position": SLOT_POSITION,
                 "displacement": SLOT_DISPLACEMENT}

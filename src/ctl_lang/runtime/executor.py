@@ -53,7 +53,7 @@ from .trace import BLOCK, Trace, TraceWriter
 __all__ = ["execute", "RunResult", "MoveResult", "Carry", "EXIT_CODES"]
 
 EXIT_CODES = {"done": 0, "fail": 1, "stopped": 3}
-_DIRS = ("x", "y", "az")
+_DIRS = PLANAR.directions
 _ZERO = Twist(0.0, 0.0, 0.0)
 _nan = math.nan
 

@@ -128,7 +128,8 @@ class SpatialRunner(_Runner):
     # `last`: (t, x, y, z, ax, ay, az, fx, fy, fz, mx, my, mz)
     def _result(self, index, move, t0, fired, outcome, message) -> MoveResult:
         last = self.last or self._last_row() or ((t0,) + (_nan,) * 12)
-        final = dict(zip(("x", "y", "z", "ax", "ay", "az", "fx", "fy", "fz", "mx", "my", "mz"), last[1:13]))
+        wrench = tuple(SPATIAL.wrench_column(d) for d in _DIRS)
+        final = dict(zip(_DIRS + wrench, last[1:13]))
         line = move.until[fired] if fired is not None else None
         return MoveResult(index, move.task, move.line, line.line if line else None, fired,
                           line.text if line else None, outcome, message, t0, last[0], final)

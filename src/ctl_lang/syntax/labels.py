@@ -15,10 +15,11 @@ import re
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from ..errors import Diagnostic, source_lines
+from ..space import SPATIAL
 
 __all__ = ["diagnose", "EXAMPLES"]
 
-DIRECTIONS = ("x", "y", "z", "ax", "ay", "az")
+DIRECTIONS = SPATIAL.directions
 MEASUREMENTS = ("force", "velocity", "position", "displacement")
 
 # Labelled examples of common mistakes: each label maps to programs that make that mistake at
