@@ -69,7 +69,7 @@ __all__ = ["Ur5eDriver", "base_placement", "BASE_IN_WORLD", "DEPARTURE_TOLERANCE
 #: where the arm's base (DH frame 0) stands in the MuJoCo world's frame W (the tool's start
 #: frame, +z down towards the table), m: on the table, on the open side of contour3d's S-edge
 #: (the edge lies in x 0..280 mm, y 0..490 mm; the base faces it from x = 550 mm, half way up
-#: y), so the whole path stays 0.31-0.61 m from the base axis, the elbow bent and the wrist
+#: y), so the whole path stays 0.30-0.60 m from the base axis, the elbow bent and the wrist
 #: clear of the base axis. wall3d and insertion3d move only near the start, 0.6 m away.
 BASE_IN_WORLD = (0.55, 0.245, 0.0075)
 
