@@ -172,8 +172,8 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
                          max_time=max_time, watchdog=watchdog)
         if mcap_path:
             _write_mcap(result, plan, mcap_path, backend_name, seed)
-    except BackendError as exc:
-        raise CtlRuntimeError(Diagnostic(str(exc), file=path)) from None
+    except BackendError as exc:  # the world could not be built: point at the `world` statement
+        raise CtlRuntimeError(_at_world(checked.program, str(exc), path), source=text) from None
     finally:
         if bar is not None:
             bar.close()
@@ -182,6 +182,18 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
         except Exception:
             pass
     return result, plan
+
+
+def _at_world(program, message: str, path: str):
+    """A diagnostic for a backend that could not build the world, at the `world` statement."""
+    from ..errors import Diagnostic
+    from ..syntax import ast
+    world = next((s for s in program.statements if isinstance(s, ast.WorldStmt)), None)
+    if world is None:
+        return Diagnostic(message, file=path)
+    span = world.span
+    return Diagnostic(message, span.line, span.col, path,
+                      end_col=span.end_col if span.end_line == span.line else None)
 
 
 def _write_mcap(result, plan, path: str, backend_name: str, seed: int) -> None:
