@@ -24,8 +24,8 @@ One control period ``T = 1/rate`` (``command(twist)`` then ``step()``):
    integrator ``implicitfast``); the driver's ``control`` runs before each.
 4. **Compliant wrist and sensor.** The tool body hangs from the flange on six joints placed at
    the compliance centre C: slides along the flange's x, y, z, then hinges about x, y, z, with
-   stiffness ``1/c`` (the program's six compliances) and damping ``damping·2·sqrt(k·m)``
-   (``damping`` 0.7 of critical by default, from ``robot.damping`` when the plan has it). So the
+   stiffness ``k = 1/c`` (the program's six compliances) and damping ``k·tau`` with the robot's
+   ``damping`` time constant tau (5.6 ms by default: 0.7 of critical at 250 rad/s). So the
    stiffness about C in tool axes is ``diag(1/c)`` and the compliance seen at the tip is
    ``C_tip = Aᵀ·diag(c)·A`` with ``A`` the wrench transform from tip to centre (a force at the
    tip about an offset centre turns the tool). The sensor reads the joints' spring-damper
@@ -84,7 +84,14 @@ from .mujoco_scenes import CONTACT_CLASS, Scene, build_scene
 __all__ = ["MujocoBackend", "FlangeDriver", "PointDriver", "load_driver", "DEFAULT_DAMPING"]
 
 MM = 1e-3
-DEFAULT_DAMPING = 0.7  # fraction of critical damping of the wrist, per joint
+CONE = "elliptic"
+# contact impedance (solimp dmax): a frictionless contact 380x stiffer than the default wrist;
+# a frictional one 36x, the stiffest that slides smoothly at 50 mm/s with friction 0.3 and at
+# 20 mm/s with friction 1 (MuJoCo's convex soft contacts push sliding surfaces apart in
+# proportion to friction x slip velocity: stiffer contacts lose and regain touch every few steps)
+FRICTIONLESS_DMAX = 0.99
+FRICTION_DMAX = 0.9
+DEFAULT_DAMPING = 0.7  # fraction of critical of the wrist's stiffest axis, for a plan without `damping`
 _TRANSLATIONS = ("x", "y", "z")
 _ROTATIONS = ("ax", "ay", "az")
 _DEFAULT_COMPLIANCE = {"x": 0.32, "y": 0.32, "z": 0.32, "ax": 1e-4, "ay": 1e-4, "az": 1e-4}
@@ -187,114 +194,149 @@ def held_step_response(omega: float, zeta: float, dt: float, n: int) -> np.ndarr
     return rows
 
 
-class PointDriver:
-    """``arm point``: the flange follows its setpoint through six decoupled h(s) loops, exactly.
+def _exp9(x: float, y: float, z: float) -> list[float]:
+    """Row-major exp([w]x) of the rotation vector (x, y, z) (Rodrigues), in floats."""
+    t2 = x * x + y * y + z * z
+    if t2 < 1e-16:
+        a, b = 1.0, 0.5
+    else:
+        t = math.sqrt(t2)
+        a, b = math.sin(t) / t, (1.0 - math.cos(t)) / t2
+    return [1.0 - b * (y * y + z * z), -a * z + b * x * y, a * y + b * x * z,
+            a * z + b * x * y, 1.0 - b * (x * x + z * z), -a * x + b * y * z,
+            -a * y + b * x * z, a * x + b * y * z, 1.0 - b * (x * x + y * y)]
 
-    The flange body has three world-axis slides and a ball joint with a huge armature (its own
-    reaction to the wrist is ~1e-5 of the tool's); before each physics step its joints are set
-    to the loop's exact position and velocity at that instant and it is given the acceleration
-    that reaches the next instant's velocity, so the tool on the wrist feels the flange's real
-    acceleration (its inertial force reads on the sensor as on a real wrist).
+
+def _log9(R: list[float]) -> tuple[float, float, float]:
+    """The rotation vector of a row-major rotation (angle in [0, pi])."""
+    cos = 0.5 * (R[0] + R[4] + R[8] - 1.0)
+    if cos > 1.0 - 1e-12:  # nearly the identity: first order
+        return 0.5 * (R[7] - R[5]), 0.5 * (R[2] - R[6]), 0.5 * (R[3] - R[1])
+    if cos < -0.999:
+        return tuple(rotation_log(np.array(R).reshape(3, 3)).tolist())  # type: ignore[return-value]
+    angle = math.acos(cos)
+    f = angle / (2.0 * math.sin(angle))
+    return f * (R[7] - R[5]), f * (R[2] - R[6]), f * (R[3] - R[1])
+
+
+def _mul9(A: list[float], B: list[float]) -> list[float]:
+    """A·B of row-major 3x3 matrices (unrolled: this runs every period)."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
+    return [a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
+            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
+            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8]
+
+
+def _mul9t(A: list[float], B: list[float]) -> list[float]:
+    """A·Bᵀ of row-major 3x3 matrices."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
+    return [a0 * b0 + a1 * b1 + a2 * b2, a0 * b3 + a1 * b4 + a2 * b5, a0 * b6 + a1 * b7 + a2 * b8,
+            a3 * b0 + a4 * b1 + a5 * b2, a3 * b3 + a4 * b4 + a5 * b5, a3 * b6 + a4 * b7 + a5 * b8,
+            a6 * b0 + a7 * b1 + a8 * b2, a6 * b3 + a7 * b4 + a8 * b5, a6 * b6 + a7 * b7 + a8 * b8]
+
+
+def _quat9(R: list[float]) -> list[float]:
+    out = np.empty(4)
+    mujoco.mju_mat2Quat(out, np.asarray(R, dtype=float))
+    return out.tolist()
+
+
+class PointDriver:
+    """``arm point``: the flange follows its setpoint through six decoupled h(s) loops.
+
+    At each period's start the flange is put exactly where the closed-form loop is (position,
+    orientation, velocities: the held-step response of h(s), :func:`held_step_response`); over
+    the period MuJoCo integrates the same loop, as joint springs: three world-axis slides and a
+    ball joint with a huge armature ``M``, stiffness ``wp²·M``, damping ``2ζ wp·M`` and their
+    spring reference at the setpoint (the ball's spring acts on the rotation vector of the flange
+    relative to the setpoint, so the rotation loop is exact for small angles and for any turn
+    about one axis). In between the two agree to the integrator's error (measured in
+    ``docs/mujoco.md``); the wrist's reaction moves the flange by ``F/(wp²·M)``, 1e-8 mm per N.
+    The flange accelerates physically, so the tool's inertia loads the wrist as on a real robot.
+    ``per_step = False``: :meth:`control` sets a period up once; the backend then runs the
+    period's physics steps in one call.
     """
 
     name = "point"
-    ARMATURE = 1.0e3  # kg on each slide
-    ARMATURE_ROT = 1.0e2  # kg*m^2 on the ball joint
+    per_step = False
+    ARMATURE = 1.0e6  # kg on each slide
+    ARMATURE_ROT = 1.0e6  # kg*m^2 on the ball joint
 
     def __init__(self, robot):
         self.omega = float(robot.omega)
         self.zeta = float(robot.zeta)
         if not (self.omega > 0 and self.zeta > 0 and math.isfinite(self.omega) and math.isfinite(self.zeta)):
             raise BackendError(f"the position loop needs omega > 0 and zeta > 0, got {robot.omega}, {robot.zeta}")
-        self._rows = None
+        self._coef: dict[float, tuple[float, float, float, float]] = {}
 
     def mjcf(self) -> tuple[str, str]:
-        joints = "".join(f'<joint name="flange_{a}" type="slide" axis="{v}" armature="{self.ARMATURE:g}"/>'
+        w, z = self.omega, self.zeta
+
+        def spring(mass: float) -> str:
+            return f'armature="{mass:g}" stiffness="{w * w * mass:.12g}" damping="{2 * z * w * mass:.12g}"'
+
+        joints = "".join(f'<joint name="flange_{a}" type="slide" axis="{v}" {spring(self.ARMATURE)}/>'
                          for a, v in (("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1")))
         body = (f'<body name="flange" gravcomp="1">{joints}'
-                f'<joint name="flange_rot" type="ball" armature="{self.ARMATURE_ROT:g}"/>'
+                f'<joint name="flange_rot" type="ball" {spring(self.ARMATURE_ROT)}/>'
                 '<inertial pos="0 0 0" mass="0.001" diaginertia="1e-7 1e-7 1e-7"/></body>')
         return body, ""
 
     def start(self, model, data, flange_pos, flange_rot) -> None:
         self._qpos = int(model.joint("flange_x").qposadr[0])
         self._qvel = int(model.joint("flange_x").dofadr[0])
-        self._dt = float(model.opt.timestep)
-        self.p = np.array(flange_pos, dtype=float)
-        self.v = np.zeros(3)
-        self.R = np.array(flange_rot, dtype=float).reshape(3, 3)
-        self.w = np.zeros(3)
-        self.p_d, self.R_d = self.p.copy(), self.R.copy()
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, self.R.ravel())
-        data.qpos[self._qpos:self._qpos + 3] = self.p
-        data.qpos[self._qpos + 3:self._qpos + 7] = quat
-        data.qvel[self._qvel:self._qvel + 6] = 0.0
-        self._rows = None
-        self._i = 0
+        self.p = [float(v) for v in flange_pos]
+        self.v = [0.0, 0.0, 0.0]
+        self.R = [float(v) for v in np.asarray(flange_rot, dtype=float).ravel()]
+        self.w = [0.0, 0.0, 0.0]
+        self.p_d, self.R_d = list(self.p), list(self.R)
+        self._anchor = (self.p, self.v, self.R, self.w)
+        self.control(model, data)
+
+    def _coefficients(self, period: float) -> tuple[float, float, float, float]:
+        if period not in self._coef:
+            self._coef[period] = tuple(held_step_response(self.omega, self.zeta, period, 1)[1].tolist())
+        return self._coef[period]
 
     def command(self, twist, period) -> None:
-        """Integrate the flange setpoint and lay out the loop's path over the coming period."""
-        n = max(1, round(period / self._dt))
-        if self._rows is None or self._rows.shape[0] != n + 1:
-            self._rows = held_step_response(self.omega, self.zeta, self._dt, n)
-            self._Fp, self._Fv = self._rows[:, :2].copy(), self._rows[:, 2:].copy()
-        twist = np.asarray(twist, dtype=float)
-        self.p_d = self.p_d + period * twist[:3]
-        if twist[3:].any():
-            self.R_d = rotation_exp(period * twist[3:]) @ self.R_d
-        # the loop for all six at once: translations on the world axes (x - u), the rotation on
-        # the rotation vector phi of the flange relative to R_d's... phi0 = 0, target e
-        e = rotation_log(self.R_d @ self.R.T)
-        X = np.empty((2, 6))
-        X[0, :3] = self.p - self.p_d
-        X[0, 3:] = -e
-        X[1, :3] = self.v
-        X[1, 3:] = self.w
-        P = self._Fp @ X  # (n+1, 6): position error and phi - e
-        V = self._Fv @ X  # velocities
-        pos = P[:, :3] + self.p_d
-        vel = V[:, :3]
-        inv = 1.0 / self._dt
-        qpos = np.empty((n + 1, 7))
-        qvel = np.empty((n + 1, 6))
-        force = np.empty((n, 6))
-        qpos[:, :3] = pos
-        qvel[:, :3] = vel
-        force[:, :3] = (vel[1:] - vel[:-1]) * (self.ARMATURE * inv)
-        if not (e.any() or self.w.any()):  # not turning: the flange keeps its orientation
-            quat = np.empty(4)
-            mujoco.mju_mat2Quat(quat, self.R.ravel())
-            qpos[:, 3:] = quat
-            qvel[:, 3:] = 0.0
-            force[:, 3:] = 0.0
-            R_end, w_end = self.R, self.w
-        else:
-            phi = P[:, 3:] + e
-            wdot = V[:, 3:]
-            rots = rotation_exp_many(phi) @ self.R  # (n+1, 3, 3)
-            quats = matrix_to_quat_many(rots)
-            qpos[:, 3:] = quats
-            qvel[:, 3:] = np.einsum("nji,nj->ni", rots, wdot)  # R^T w: the ball joint's qvel
-            force[:, 3:] = np.einsum("nji,nj->ni", rots[:-1], wdot[1:] - wdot[:-1]) * (self.ARMATURE_ROT * inv)
-            R_end, w_end = rots[-1], wdot[-1]
-        self._qpos_rows, self._qvel_rows, self._force_rows = qpos, qvel, force
-        self._i = 0
-        self._n = n
-        # the state at the period's end (the next period starts from it)
-        self.p, self.v, self.R, self.w = pos[-1], vel[-1], R_end, w_end
+        """Integrate the flange setpoint; the loop's closed-form state at the period's end."""
+        vx, vy, vz, wx, wy, wz = (float(v) for v in twist)
+        self.p_d = [self.p_d[0] + period * vx, self.p_d[1] + period * vy, self.p_d[2] + period * vz]
+        if wx or wy or wz:
+            self.R_d = _mul9(_exp9(period * wx, period * wy, period * wz), self.R_d)
+        self._anchor = (self.p, self.v, self.R, self.w)  # where the flange is now, exactly
+        f11, f12, f21, f22 = self._coefficients(period)
+        p, v = self.p, self.v
+        e0 = [p[i] - self.p_d[i] for i in range(3)]
+        self.p = [self.p_d[i] + f11 * e0[i] + f12 * v[i] for i in range(3)]
+        self.v = [f21 * e0[i] + f22 * v[i] for i in range(3)]
+        # the rotation: the loop on the rotation vector phi of the flange relative to its start
+        # orientation, from phi = 0 towards e, the setpoint's
+        e = _log9(_mul9t(self.R_d, self.R)) if self.R_d != self.R else (0.0, 0.0, 0.0)
+        w = self.w
+        if any(e) or any(w):
+            phi = [e[i] - f11 * e[i] + f12 * w[i] for i in range(3)]
+            self.w = [-f21 * e[i] + f22 * w[i] for i in range(3)]
+            self.R = _mul9(_exp9(*phi), self.R)
 
     def control(self, model, data) -> None:
-        i = self._i
-        if i >= self._n:  # more physics steps than the period has: hold the last instant
-            i = self._n
-            data.qfrc_applied[self._qvel:self._qvel + 6] = 0.0
-        else:
-            data.qfrc_applied[self._qvel:self._qvel + 6] = self._force_rows[i]
-        a = self._qpos
-        data.qpos[a:a + 7] = self._qpos_rows[i]
-        data.qvel[self._qvel:self._qvel + 6] = self._qvel_rows[i]
-        self._i = i + 1
+        """Once a period (at its first physics step): the flange at the loop's exact state, the
+        springs' reference at the setpoint."""
+        if self._anchor is None:
+            return
+        p, v, R, w = self._anchor
+        self._anchor = None
+        a, d = self._qpos, self._qvel
+        data.qpos[a:a + 3] = p
+        data.qpos[a + 3:a + 7] = _quat9(R)
+        data.qvel[d:d + 3] = v
+        # the ball joint's velocity is in the flange's own axes: R^T w
+        data.qvel[d + 3:d + 6] = [R[0] * w[0] + R[3] * w[1] + R[6] * w[2], R[1] * w[0] + R[4] * w[1] + R[7] * w[2],
+                                  R[2] * w[0] + R[5] * w[1] + R[8] * w[2]]
+        model.qpos_spring[a:a + 3] = self.p_d
+        model.qpos_spring[a + 3:a + 7] = _quat9(self.R_d)
 
     def check(self, model, data) -> Optional[tuple[str, str]]:
         return None
@@ -328,7 +370,7 @@ class MujocoBackend:
     space = "spatial"
 
     def __init__(self, substep_rate: float = 1000.0, tool_frequency: float = 250.0, tool_length: float = 100.0,
-                 contact_timeconst: float = 0.0, contact_dmax: float = 0.99):
+                 contact_timeconst: float = 0.0, contact_dmax: float = 0.0):
         self.period = 1.0 / 50.0
         self._defaults = {"substep_rate": substep_rate, "tool_frequency": tool_frequency,
                           "tool_length": tool_length, "contact_timeconst": contact_timeconst,
@@ -361,13 +403,11 @@ class MujocoBackend:
         self._noise_block: list[float] = []
         self._noise_at = 0
         self._tick = 0
-        self._twist = np.zeros(6)
-        self._p_d = np.zeros(3)  # tip setpoint, m
-        self._R_d = np.eye(3)
-        p_EF = np.array([0.0, 0.0, -self._tool_length])
-        self._p_EF = p_EF
-        self._flange_d = self._p_d + self._R_d @ p_EF
-        self.driver.start(self.model, self.data, self._flange_d.copy(), self._R_d.copy())
+        self._twist = (0.0,) * 6
+        self._p_d = [0.0, 0.0, 0.0]  # tip setpoint p_WEd, m
+        self._R_d = list(IDENTITY)  # R_WEd, row-major
+        self._flange_d = self._flange_setpoint()
+        self.driver.start(self.model, self.data, np.array(self._flange_d), np.array(self._R_d).reshape(3, 3))
         self._place_table()
         mujoco.mj_forward(self.model, self.data)
         self._angles = (0.0, 0.0, 0.0)
@@ -386,25 +426,30 @@ class MujocoBackend:
         values = tuple(float(v) for v in twist)
         if len(values) != 6 or not all(math.isfinite(v) for v in values):
             raise BackendError(f"non-finite or malformed commanded twist {tuple(twist)}; the robot was not moved")
-        self._twist = np.array([values[0] * MM, values[1] * MM, values[2] * MM, values[3], values[4], values[5]])
+        self._twist = (values[0] * MM, values[1] * MM, values[2] * MM, values[3], values[4], values[5])
 
     def step(self) -> None:
         """One control period: setpoint, flange driver, physics substeps, supervision, sensor."""
         if self.data is None:
             raise BackendError("the MuJoCo world is not running: call reset() first")
         T, model, data, driver = self.period, self.model, self.data, self.driver
-        v, w = self._twist[:3], self._twist[3:]
-        self._p_d = self._p_d + T * v
-        self._R_d = rotation_exp(T * w) @ self._R_d
-        flange_d = self._p_d + self._R_d @ self._p_EF
-        flange_twist = np.concatenate([(flange_d - self._flange_d) / T, w])
-        self._flange_d = flange_d
-        driver.command(flange_twist, T)
+        vx, vy, vz, wx, wy, wz = self._twist
+        p = self._p_d
+        self._p_d = [p[0] + T * vx, p[1] + T * vy, p[2] + T * vz]
+        if wx or wy or wz:
+            self._R_d = _mul9(_exp9(T * wx, T * wy, T * wz), self._R_d)
+        # the flange twist that carries the flange setpoint exactly to X_WEd·X_EF
+        last, self._flange_d = self._flange_d, self._flange_setpoint()
+        driver.command(np.array([(self._flange_d[i] - last[i]) / T for i in range(3)] + [wx, wy, wz]), T)
         self._place_table()
-        control, step = driver.control, mujoco.mj_step
-        for _ in range(self._n):
-            control(model, data)
-            step(model, data)
+        if getattr(driver, "per_step", True):
+            control, step = driver.control, mujoco.mj_step
+            for _ in range(self._n):
+                control(model, data)
+                step(model, data)
+        else:  # the driver sets the period up once (see FlangeDriver): all steps in one call
+            driver.control(model, data)
+            mujoco.mj_step(model, data, self._n)
         self._tick += 1
         fault = driver.check(model, data)
         mujoco.mj_forward(model, data)
@@ -480,10 +525,12 @@ class MujocoBackend:
         if len(centre) != 3 or not all(math.isfinite(float(v)) for v in centre):
             raise BackendError(f"the compliance centre must be three finite lengths, got {centre!r}")
         self._centre = np.array([float(v) for v in centre]) * MM
-        damping = getattr(robot, "damping", None)
-        self._damping = DEFAULT_DAMPING if damping is None else float(damping)
-        if not (self._damping >= 0 and math.isfinite(self._damping)):
-            raise BackendError(f"the wrist damping must be >= 0 (fraction of critical), got {damping}")
+        # the wrist's damping is the robot's time constant tau (robot.damping, s), the same in every
+        # direction, so the sensor reads k·(delta + tau·d(delta)/dt) as the compiler models it
+        tau = getattr(robot, "damping", None)
+        self._tau = 2.0 * DEFAULT_DAMPING / opts["tool_frequency"] if tau is None else float(tau)
+        if not (self._tau >= 0 and math.isfinite(self._tau)):
+            raise BackendError(f"the damping of the compliance must be >= 0 s, got {tau}")
         self._noise = float(getattr(robot, "noise", 0.0) or 0.0)
         self._resolution = float(getattr(robot, "resolution", 0.0) or 0.0)
         if self._noise < 0 or self._resolution < 0:
@@ -501,14 +548,13 @@ class MujocoBackend:
         self._mass = float(self._k[:3].max()) / wt ** 2
         k_rot = self._k[3:]
         self._inertia = np.maximum(k_rot, 0.5 * k_rot.max()) / wt ** 2
-        masses = np.concatenate([[self._mass] * 3, self._inertia])
-        self._d = 2.0 * self._damping * np.sqrt(self._k * masses)
+        self._d = self._k * self._tau
         self._k_list, self._d_list = self._k.tolist(), self._d.tolist()
         self._centre_list = self._centre.tolist()
         self._timeconst = opts["contact_timeconst"] or 2.0 * self._dt
         self._dmax = opts["contact_dmax"]
-        if not (0 < self._dmax < 1):
-            raise BackendError(f"contact_dmax must lie in (0, 1), got {self._dmax:g}")
+        if not (0 <= self._dmax < 1):
+            raise BackendError(f"contact_dmax must lie in (0, 1) (0: chosen by the friction), got {self._dmax:g}")
 
     def _tool_xml(self, scene: Scene) -> str:
         c = self._centre
@@ -527,6 +573,8 @@ class MujocoBackend:
         """The whole model: our options and contact defaults, the workpieces, the robot, the tool."""
         bodies, actuators = driver.mjcf()
         condim = 3 if scene.friction > 0 else 1
+        if not self._dmax:  # see docs/mujoco.md: frictional contacts chatter when stiffer than this
+            self._dmax = FRICTIONLESS_DMAX if scene.friction == 0 and scene.user_root is None else FRICTION_DMAX
         solref = f"{self._timeconst:.9g} 1"
         solimp = f"{self._dmax:.6g} {self._dmax:.6g} 0.001 0.5 2"
         root = scene.user_root if scene.user_root is not None else ET.Element("mujoco", model=scene.name)
@@ -536,7 +584,7 @@ class MujocoBackend:
             root.insert(0, option)
         option.set("timestep", f"{self._dt:.12g}")
         option.set("integrator", "implicitfast")
-        option.set("cone", "pyramidal")
+        option.set("cone", CONE)
         option.set("impratio", "1")
         if option.get("gravity") is None:
             option.set("gravity", "0 0 9.81")  # down is +z, towards the table
@@ -599,11 +647,17 @@ class MujocoBackend:
             j = model.joint(f"wrist_{name}")
             if int(j.qposadr[0]) != self._wq + i:
                 raise BackendError("internal: the wrist joints are not contiguous")
+        self._hinges = [model.joint(f"wrist_{name}").id for name in _ROTATIONS]
         self._table_q = self._table_v = None
         if self.scene.moving:
             j = model.joint(f"{self.scene.moving}_slide")
             self._table_q, self._table_v = int(j.qposadr[0]), int(j.dofadr[0])
         self._vel = np.zeros(6)
+
+    def _flange_setpoint(self) -> list[float]:
+        """p_WFd = p_WEd + R_WEd·p_EF, with p_EF = (0, 0, -tool_length): the undeflected wrist."""
+        L, R, p = self._tool_length, self._R_d, self._p_d
+        return [p[0] - L * R[2], p[1] - L * R[5], p[2] - L * R[8]]
 
     def _place_table(self) -> None:
         """Put a moving table where its constant velocity has taken it (once a period)."""
@@ -629,12 +683,14 @@ class MujocoBackend:
         t = [-k[i] * q[i] - d[i] * qd[i] for i in range(6)]
         F = data.xmat[self._flange].tolist()
         E = data.xmat[self._tool].tolist()
+        # the slides come first: their axes are the flange's, so F_W = R_WF·tau_slides
         fx = F[0] * t[0] + F[1] * t[1] + F[2] * t[2]
         fy = F[3] * t[0] + F[4] * t[1] + F[5] * t[2]
         fz = F[6] * t[0] + F[7] * t[1] + F[8] * t[2]
-        mx = F[0] * t[3] + F[1] * t[4] + F[2] * t[5]
-        my = F[3] * t[3] + F[4] * t[4] + F[5] * t[5]
-        mz = F[6] * t[3] + F[7] * t[4] + F[8] * t[5]
+        # each hinge's generalized force is the moment about C along its own (turned) axis a_i:
+        # tau_i = a_i·M_C, so M_C = (a_x a_y a_z)^-T tau (Cramer's rule on the 3x3)
+        a = data.xaxis[self._hinges].tolist()
+        mx, my, mz = _solve_rows(a, t[3:])
         cx, cy, cz = self._centre_list
         if cx or cy or cz:
             ax = E[0] * cx + E[1] * cy + E[2] * cz  # p_EC in world axes
@@ -663,8 +719,8 @@ class MujocoBackend:
         self._angles = _angles(R, self._angles)
         fl = data.xpos[self._flange].tolist()
         self._flange_angles = _angles(data.xmat[self._flange].tolist(), self._flange_angles)
-        self._cmd_angles = _angles(self._R_d.ravel().tolist(), self._cmd_angles)
-        c = self._p_d.tolist()
+        self._cmd_angles = _angles(self._R_d, self._cmd_angles)
+        c = self._p_d
         return State6(self._tick * self.period, Pose6(x, y, z, *self._angles),
                       Twist6(vx / MM, vy / MM, vz / MM, wx, wy, wz),
                       Wrench6(fx, fy, fz, mx / MM, my / MM, mz / MM),
@@ -680,6 +736,17 @@ class MujocoBackend:
         i = self._noise_at
         self._noise_at = i + 3
         return self._noise_block[i], self._noise_block[i + 1], self._noise_block[i + 2]
+
+
+def _solve_rows(rows: list[list[float]], b) -> tuple[float, float, float]:
+    """x with rows[i]·x = b[i] (three equations), by Cramer's rule."""
+    (a, b_, c), (d, e, f), (g, h, i) = rows
+    det = a * (e * i - f * h) - b_ * (d * i - f * g) + c * (d * h - e * g)
+    r0, r1, r2 = b
+    x = (r0 * (e * i - f * h) - b_ * (r1 * i - f * r2) + c * (r1 * h - e * r2)) / det
+    y = (a * (r1 * i - f * r2) - r0 * (d * i - f * g) + c * (d * r2 - r1 * g)) / det
+    z = (a * (e * r2 - r1 * h) - b_ * (d * r2 - r1 * g) + r0 * (d * h - e * g)) / det
+    return x, y, z
 
 
 def _angles(R, previous: tuple[float, float, float]) -> tuple[float, float, float]:
