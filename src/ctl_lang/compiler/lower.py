@@ -938,7 +938,9 @@ class Lowerer:
         f.predictions["arc_force_error_with_lag"] = predict.arc_force_error_with_lag(
             speed, radius, f.K_vx, tr.K_vx, self.robot.omega, self.robot.zeta)
         modelled = None
-        if f.name == "y" and tr.name == "az" and f.law is not None and tr.law is not None and f_d:
+        # the planar worlds only: the spatial ones add the table's contact and an arm (not modelled)
+        if (self.space == "planar" and f.name == "y" and tr.name == "az" and f.law is not None
+                and tr.law is not None and f_d):
             modelled = self._contour_model(f, tr, speed, abs(f_d), arcs)
         if modelled:
             # the world's own loop, tick by tick: lag, stylus radius, large angles, transients

@@ -150,7 +150,10 @@ def _loop_model(data: RunData):
     from ..compiler.stability import LoopModel
 
     robot = _robot(data)
-    return LoopModel(robot["omega"], robot["zeta"], 1.0 / robot["rate"], EXECUTOR_DELAY)
+    # the compiler's model of the run: with the compliance's damper, and the interpolating servos
+    # of a position resolution (docs/laws.md, "One model")
+    return LoopModel(robot["omega"], robot["zeta"], 1.0 / robot["rate"], EXECUTOR_DELAY,
+                     float(robot.get("damping", 0.0)), hold="ramp" if robot.get("resolution") else "step")
 
 
 def _model_rise(data: RunData) -> float:
@@ -424,7 +427,10 @@ def _contour_judge(speed: int, paper: float):
         note = (f"mean |error| over the middle of each arc ({detail} N); outcome {data.outcome}. "
                 f"Eq. 25 with the position loop's lag 2ζ/ωp taken into account "
                 f"(v²/(r·K_f)·(1/K_tr + 2ζ/ωp), the compiler's arc_force_error_with_lag): "
-                + (f"{with_lag:.2f} N" if with_lag is not None else "not in the plan"))
+                + (f"{with_lag:.2f} N" if with_lag is not None else "not in the plan")
+                + (f"; the compiler's tick-by-tick model of the world's loop (what ctl compile prints): "
+                   f"{modelled:.3f} N convex" if (modelled := _prediction(d, "arc_force_error_model")) is not None
+                   else ""))
         return Verdict(predicted, simulated, rel, _ok(rel) and rel <= 0.20 and data.outcome == "done",
                        note)
     return judge
