@@ -536,17 +536,65 @@ def load_world_file(path: str, params: Optional[Mapping[str, float]] = None) -> 
     Every problem raises :class:`WorldError` naming the file, the line where it can be told, and
     what was wrong.
     """
-    import tomllib
+    text, data = _parsed_world_file(path)
+    return _FileReader(path, text).world(data, dict(params or {}))
+
+
+#: The largest world file read (bytes); 100,000 segments take about 5 MB.
+MAX_WORLD_FILE_BYTES = 64 * 1024 * 1024
+#: How far from the origin a world file's lengths may reach (mm): 10 km.
+MAX_WORLD_LENGTH = 1e7
+_parsed_cache: dict = {}
+
+
+def _parsed_world_file(path: str) -> tuple[str, dict]:
+    """The text and parsed TOML of a world file, read once per version of the file (the checker,
+    the compiler's predictions and the backend each load it; a large file was parsed 5 times).
+
+    Only a regular file is read (not ``/proc/self/environ``, a device or a FIFO), at most
+    :data:`MAX_WORLD_FILE_BYTES`; errors about the file never show its lines, so a file that is
+    not a world cannot leak what it holds through an error message.
+    """
+    import os
+    import stat
 
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        info = os.stat(path)
     except FileNotFoundError:
         raise WorldError(Diagnostic(f"no such world file: {path}", file=path,
                                     hint="a relative path is read from the program's folder")) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise WorldError(Diagnostic(f"cannot read the world file: {exc}", file=path)) from None
+    except OSError as exc:
+        raise WorldError(Diagnostic(f"cannot read the world file: {exc.strerror or exc}", file=path)) from None
+    real = os.path.realpath(path)
+    # /proc and /sys files pass for regular ones (/proc/self/environ holds the environment)
+    if not stat.S_ISREG(info.st_mode) or real.startswith(("/proc/", "/sys/", "/dev/")):
+        raise WorldError(Diagnostic("a world file must be a regular file (not a folder, device or pipe)",
+                                    file=path))
+    if info.st_size > MAX_WORLD_FILE_BYTES:
+        raise WorldError(Diagnostic(f"the world file is larger than {MAX_WORLD_FILE_BYTES >> 20} MB", file=path))
+    key = (real, info.st_mtime_ns, info.st_size)
+    if key not in _parsed_cache:
+        _parsed_cache.clear()  # one file at a time is all a run needs
+        _parsed_cache[key] = _read_world_toml(path)
+    return _parsed_cache[key]
+
+
+def _read_world_toml(path: str) -> tuple[str, dict]:
+    import tomllib
+
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(MAX_WORLD_FILE_BYTES + 1)
+        text = raw.decode("utf-8")
+    except OSError as exc:
+        raise WorldError(Diagnostic(f"cannot read the world file: {exc.strerror or exc}", file=path)) from None
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise WorldError(Diagnostic(f"the world file is not UTF-8 text (line {line})", line, 1, path)) from None
     try:
         data = tomllib.loads(text)
+    except RecursionError:
+        raise WorldError(Diagnostic("the world file is nested too deeply to be read", file=path)) from None
     except tomllib.TOMLDecodeError as exc:
         message = str(exc)
         where = re.search(r"\(at line (\d+), column (\d+)\)", message)
@@ -556,11 +604,16 @@ def load_world_file(path: str, params: Optional[Mapping[str, float]] = None) -> 
             line, col = len(lines), len(lines[-1]) + 1
         message = re.sub(r"\s*\(at (line \d+, column \d+|end of document)\)", "", message)
         raise WorldError(Diagnostic(f"not valid TOML: {message}", line, col, path,
-                                    hint="see the world file format in the README (Worlds)"), text) from None
-    return _FileReader(path, text).world(data, dict(params or {}))
+                                    hint="see the world file format in the README (Worlds)")) from None
+    return text, data
 
 
 _PIECES = ("segment", "polyline", "arc", "box", "polygon", "path")
+
+
+def _short_repr(raw: Any, limit: int = 40) -> str:
+    text = repr(raw)
+    return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
 class _FileReader:
@@ -598,7 +651,8 @@ class _FileReader:
     def fail(self, message: str, table: Optional[str] = None, index: int = 0, key: Optional[str] = None,
              hint: Optional[str] = None) -> None:
         line, col = self._line_of(table, index, key)
-        raise WorldError(Diagnostic(message, line, col, self.path, hint), self.text)
+        # no source text: the place is named by line and column, the file's lines are not shown
+        raise WorldError(Diagnostic(message, line, col, self.path, hint))
 
     @staticmethod
     def _name(table: Optional[str], index: int, key: Optional[str] = None) -> str:
@@ -622,7 +676,7 @@ class _FileReader:
     def _quantity(self, raw: Any, dim: Dim, table: Optional[str], index: int, key: str) -> float:
         name = self._name(table, index, key)
         if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
-            self.fail(f"{name} must be a number, got {type(raw).__name__} {raw!r}", table, index, key)
+            self.fail(f"{name} must be a number, got {type(raw).__name__} {_short_repr(raw)}", table, index, key)
         if isinstance(raw, str):
             m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*", raw)
             if not m:
@@ -638,7 +692,14 @@ class _FileReader:
         else:
             value = float(raw)
         if not math.isfinite(value):
-            self.fail(f"{name} must be finite, got {raw!r}", table, index, key)
+            self.fail(f"{name} must be finite, got {_short_repr(raw)}", table, index, key)
+        if dim == LENGTH and abs(value) > MAX_WORLD_LENGTH:
+            self.fail(f"{name} is {value:g} mm, beyond the {MAX_WORLD_LENGTH / 1e6:g} km a world may reach",
+                      table, index, key)
+        if dim == ANGLE and abs(value) > 4.0 * math.pi:
+            # an arc of 36,000,000 deg would be drawn as 10^7 points (2.8 GB, then MemoryError)
+            self.fail(f"{name} is {math.degrees(value):g} deg; an angle here is at most 720 deg",
+                      table, index, key)
         return value
 
     def point(self, tbl: dict, key: str, table: str, index: int, default: Optional[Point] = None) -> Point:
@@ -650,7 +711,7 @@ class _FileReader:
 
     def _point(self, raw: Any, table: str, index: int, key: str) -> Point:
         if not isinstance(raw, list) or len(raw) != 2:
-            self.fail(f"{self._name(table, index, key)} must be a point [x, y] in mm, got {raw!r}", table, index, key)
+            self.fail(f"{self._name(table, index, key)} must be a point [x, y] in mm, got {_short_repr(raw)}", table, index, key)
         return (self._quantity(raw[0], LENGTH, table, index, key), self._quantity(raw[1], LENGTH, table, index, key))
 
     def points(self, tbl: dict, key: str, table: str, index: int, at_least: int) -> list[Point]:
@@ -763,7 +824,7 @@ class _FileReader:
             self.fail(f"[[box]] #{i + 1} needs `size = [width, height]` in mm", "box", i, "size" if "size" in tbl else None)
         w, h = (self._quantity(v, LENGTH, "box", i, "size") for v in raw)
         if w <= 0 or h <= 0:
-            self.fail(f"`size` in [[box]] #{i + 1} must be positive, got {raw!r}", "box", i, "size")
+            self.fail(f"`size` in [[box]] #{i + 1} must be positive, got {_short_repr(raw)}", "box", i, "size")
         a = self.number(tbl, "angle", ANGLE, "box", i, default=0.0)
         ca, sa = math.cos(a), math.sin(a)
         corners = [(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2), (-w / 2, -h / 2)]
@@ -796,8 +857,9 @@ class _FileReader:
             else:
                 r = self._quantity(step["arc"], LENGTH, "path", i, "steps")
                 turn = self._quantity(step["turn"], ANGLE, "path", i, "steps")
-                if r <= 0 or turn == 0:
-                    self.fail(f"[[path]] #{i + 1}: an arc step needs a radius > 0 and a turn != 0", "path", i, "steps")
+                if r <= 0 or turn == 0 or abs(turn) > 2.0 * math.pi + 1e-9:
+                    self.fail(f"[[path]] #{i + 1}: an arc step needs a radius > 0 and a turn != 0 of at most 360 deg",
+                              "path", i, "steps")
                 side = math.copysign(1.0, turn)  # centre on the left for a left turn
                 c = (x - side * r * math.sin(heading), y + side * r * math.cos(heading))
                 a0 = math.atan2(y - c[1], x - c[0])
