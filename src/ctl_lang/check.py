@@ -110,6 +110,9 @@ ROBOT: dict[str, Want] = {
                                 "rad/(N*mm)", positive=True, low=1e-10, high=1.0),
 }
 
+#: How deep tasks may run each other (a task that runs a task that runs ...).
+MAX_TASK_DEPTH = 100
+
 #: Measurements a name would hide: `param time = 5 s` could never be read (`time` is the
 #: measurement wherever a value is written), so such a name is an error.
 MEASUREMENT_NAMES = ("time", "distance")
@@ -839,13 +842,26 @@ class _Checker:
                                f"`{param.name}` of task `{task.name}` is {describe(want)}", code="unit")
 
     def _check_recursion(self) -> None:
+        """Tasks that run themselves (each cycle once), and chains of runs nested deeper than
+        :data:`MAX_TASK_DEPTH`. Iterative, so a chain of 950 tasks is an error, not a crash."""
         calls = {name: [b for b in t.body if isinstance(b, ast.RunStmt) and b.task in self.tasks]
                  for name, t in self.tasks.items()}
         reported: set[frozenset] = set()
-
-        def visit(name: str, path: list[str]) -> None:
-            for run in calls[name]:
-                if run.task in path:
+        depth: dict[str, int] = {}  # levels of tasks below and including a finished task
+        for root in self.tasks:
+            if root in depth:
+                continue
+            path, on_path = [root], {root}
+            stack = [iter(calls[root])]
+            while stack:
+                run = next(stack[-1], None)
+                if run is None:  # every run of path[-1] seen: it is finished
+                    stack.pop()
+                    name = path.pop()
+                    on_path.discard(name)
+                    depth[name] = 1 + max((depth.get(r.task, 0) for r in calls[name]), default=0)
+                    continue
+                if run.task in on_path:
                     cycle = path[path.index(run.task):] + [run.task]
                     if frozenset(cycle) not in reported:
                         reported.add(frozenset(cycle))
@@ -854,10 +870,16 @@ class _Checker:
                                    "a task cannot run itself, directly or through other tasks",
                                    code="recursion")
                     continue
-                visit(run.task, path + [run.task])
-
-        for name in self.tasks:
-            visit(name, [name])
+                if run.task in depth:
+                    continue
+                path.append(run.task)
+                on_path.add(run.task)
+                stack.append(iter(calls[run.task]))
+        deepest = max(depth, key=depth.get, default=None)
+        if deepest is not None and depth[deepest] > MAX_TASK_DEPTH:
+            self.error(self._find(self.tasks[deepest], r"task\s+(\w+)"),
+                       f"task `{deepest}` runs tasks {depth[deepest]} levels deep; at most {MAX_TASK_DEPTH} are allowed",
+                       "flatten the chain: let one task run the others in turn", code="recursion")
 
     # ---- moves -------------------------------------------------------------------------------
 
