@@ -58,7 +58,7 @@ def test_report_and_figures_are_written(full):
         assert f"| {r.claim.id} | " in text
     folder = Path(full.report).parent
     assert set(full.figures) == {"position_step.png", "force_pi.png", "contour_error.png",
-                                 "insertion_map.png", "properties.png"}
+                                 "insertion_map.png", "properties.png", "loops.png"}
     for name in full.figures:
         data = (folder / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, name
@@ -208,7 +208,7 @@ def test_cli_exit_code_1_when_a_claim_fails(tmp_path, monkeypatch, capsys):
     code = main(["reproduce", "--claims", "4", "--out", str(tmp_path), "--no-figures", "--workers", "1"])
     out, err = capsys.readouterr()
     assert code == 1
-    assert "| 4 |" in out and "FAIL" in out
+    assert any(line.split()[:2] == ["4", "FAIL"] for line in out.splitlines())  # compact table
     assert "failing: 4" in err
     assert "FAIL" in (tmp_path / "report.md").read_text()
 

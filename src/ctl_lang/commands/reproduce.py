@@ -34,7 +34,7 @@ def register(subparsers) -> None:
 def handle(args) -> int:
     from ..errors import CtlError, Diagnostic
     from ..reproduce import reproduce
-    from ..reproduce.report import summary_line, table
+    from ..reproduce.report import summary_line, terminal_table
     from .common import print_json
 
     ids = [s.strip() for s in args.claims.split(",") if s.strip()] if args.claims else None
@@ -50,9 +50,12 @@ def handle(args) -> int:
     if args.json:
         print_json({"claims": result.to_json()["claims"]})
     else:
-        print(table(result.results))
+        print(terminal_table(result.results))  # the whole Markdown table is in report.md
         print()
-        print(summary_line(result.results, result.wall_time) + f"; report: {result.report}")
+        where = f"; report: {result.report}" if result.report else ""
+        if result.figures:
+            where += f" (figures and their data as CSV beside it)"
+        print(summary_line(result.results, result.wall_time) + where)
     failed = [r.claim.id for r in result.results if not r.verdict.passed]
     if failed and not args.json:
         print("failing: " + ", ".join(failed), file=sys.stderr)

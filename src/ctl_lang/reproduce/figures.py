@@ -8,9 +8,13 @@
   eq. 25 predicts on the arcs (Fig. 12);
 * ``insertion_map.png`` — which start tilts and offsets the peg-in-hole completes (§5.3);
 * ``properties.png`` — moving workpiece with and without feedforward, a step disturbance in the
-  actuation, and the static limit cycle of a finite position resolution (§3.2-3.6).
+  actuation, and the static limit cycle of a finite position resolution (§3.2-3.6);
+* ``loops.png`` — Bode and Nyquist plots of the designed loops (the compiler's discrete model,
+  :mod:`.loops`) with their gain and phase margins.
 
-A figure whose runs are missing is skipped; :func:`write_figures` returns the files written.
+Beside every figure, ``NAME.csv`` holds the data drawn in it (one row per point: panel, series,
+axis labels, x, y), so a number read off a figure can be checked. A figure whose runs are
+missing is skipped; :func:`write_figures` returns the files written.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from . import claims as cl
 from . import theory
 from .analysis import contact_time
 
-__all__ = ["write_figures"]
+__all__ = ["write_figures", "figure_data"]
 
 COLORS = {100: "#1f4e9c", 71: "#d1731c", 50: "#3a9a4a"}
 DPI = 110
@@ -133,19 +137,28 @@ def _contour(runs, folder: Path, quick: bool):
     for n, (ax, (speed, data)) in enumerate(zip(axes[:, 0], panels)):
         world = cl.contour_world(data)
         profile = cl.contour_profile(data)
-        predicted = cl._force_direction(data)["predictions"].get("arc_force_error", math.nan)
+        predictions = cl._force_direction(data)["predictions"]
+        predicted = predictions.get("arc_force_error", math.nan)
+        with_lag = predictions.get("arc_force_error_with_lag", math.nan)
         for piece in world.pieces:
             if piece.kind != "arc":
                 continue
             convex = piece.sweep > 0
             ax.axvspan(piece.s0, piece.s0 + piece.length, color="#e8eef8" if convex else "#f8ece4", lw=0)
             sign = -1.0 if convex else 1.0
-            ax.hlines(sign * predicted, piece.s0, piece.s0 + piece.length, color="#b22", lw=1.0, ls="--")
+            first = piece is next(p for p in world.pieces if p.kind == "arc")
+            ax.hlines(sign * predicted, piece.s0, piece.s0 + piece.length, color="#b22", lw=1.0, ls="--",
+                      label="eq. 25: v²/(r·K_f·K_tr)" if first else None)
+            if math.isfinite(with_lag):  # eq. 25 plus the position loop's lag 2ζ/ωp
+                ax.hlines(sign * with_lag, piece.s0, piece.s0 + piece.length, color="#222", lw=1.0,
+                          ls=":", label="with the loop's lag: v²/(r·K_f)·(1/K_tr + 2ζ/ωp)" if first else None)
         ax.plot(profile["s"], profile["error"], color=COLORS[100], lw=1.0)
         errors = cl.contour_arc_errors(data)
         text = ", ".join(f"{e:+.2f}" for e in errors)
-        ax.set_title(f"{'AB'[n]}. v = {speed} mm/s: mean arc errors {text} N (dashed: eq. 25, ±{predicted:.2f} N)",
-                     fontsize=9, loc="left")
+        ax.set_title(f"{'AB'[n]}. v = {speed} mm/s: mean arc errors {text} N (eq. 25 ±{predicted:.2f} N, "
+                     f"with lag ±{with_lag:.2f} N)", fontsize=9, loc="left")
+        if n == 0:
+            _legend(ax, loc="lower left", fontsize=7.5, ncol=2)
         ax.axhline(0, color="0.5", lw=0.6)
         ax.set_ylabel("F − F_d (N)")
         lim = max(1.0, 2.2 * predicted)
@@ -169,11 +182,14 @@ def _insertion(runs, folder: Path, quick: bool):
         return None
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
-    styles = {"done": ("o", "#3a9a4a", "inserted"), "fail": ("X", "#c23", "failed (jammed / timeout)"),
+    styles = {"done": ("o", "#3a9a4a", "inserted"), "jammed": ("X", "#c23", 'fail "jammed"'),
+              "timeout": ("v", "#d1731c", 'fail "timeout"'), "fail": ("P", "#7a1f5c", "failed otherwise"),
               "stopped": ("s", "#888", "safe stop"), None: ("s", "#ccc", "did not run")}
     shown = set()
     for a, o, d in cells:
         kind = d.outcome if d is not None else None
+        if kind == "fail":  # the program's own fail message tells a jam from a timeout
+            kind = next((m for m in ("jammed", "timeout") if m in (d.message or "")), "fail")
         marker, color, label = styles.get(kind, styles["stopped"])
         ax.scatter([a], [o], marker=marker, s=120, color=color,
                    label=label if label not in shown else None, edgecolor="white", lw=0.6)
@@ -240,8 +256,115 @@ def _legend(ax, **options) -> None:
         ax.legend(**options)
 
 
+def _loops(runs, folder: Path, quick: bool):
+    """Bode and Nyquist plots of the designed loops, with the margins of the compiler's model."""
+    from .loops import loop_response
+
+    chosen = []
+    for label, key, move, d, kind in (
+            ("force PI, designed (kp 1, ki ωp)", cl._step_run(100).key, -1, "y", "force"),
+            ("force PI at 50 %", cl._step_run(50).key, -1, "y", "force"),
+            ("force I, designed (ki ωp/2)", cl.I_STEP.key, -1, "y", "force"),
+            ("contour force PI (kp 0.75, ki 8.3 /s)", cl._contour_run(10, quick).key, -1, "y", "force"),
+            ("contour tracking I (ki 1 /s)", cl._contour_run(10, quick).key, -1, "az", "track")):
+        data = _get(runs, key)
+        if data is None:
+            continue
+        direction = cl._force_direction(data, move, d)
+        if not direction.get("law"):
+            continue
+        chosen.append((loop_response(direction["law"], cl._robot(data), kind, label),
+                       direction.get("predictions", {}).get("stability", {}).get("gain_margin")))
+    if not chosen:
+        return None
+    plt = _plt()
+    fig = plt.figure(figsize=(11, 6.2))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.35, 1.0))
+    mag, phase, nyq = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[:, 1])
+    palette = ("#1f4e9c", "#3a9a4a", "#d1731c", "#b22", "#7a1f5c")
+    for (resp, plan_gm), colour in zip(chosen, palette):
+        gm = "∞" if not math.isfinite(resp.gain_margin) else f"{resp.gain_margin:.2f}"
+        label = f"{resp.label}: gain margin {gm}, phase margin {resp.phase_margin:.0f}°"
+        mag.semilogx(resp.w, 20 * np.log10(np.abs(resp.L)), color=colour, lw=1.4, label=label)
+        phase.semilogx(resp.w, np.degrees(np.unwrap(np.angle(resp.L))), color=colour, lw=1.4)
+        if math.isfinite(resp.crossover):
+            mag.plot([resp.crossover], [0.0], "o", color=colour, ms=4)
+            phase.plot([resp.crossover], [resp.phase_margin - 180.0], "o", color=colour, ms=4)
+        if math.isfinite(resp.phase_crossover):
+            mag.plot([resp.phase_crossover], [-20 * math.log10(resp.gain_margin)], "s", color=colour, ms=4)
+        nyq.plot(resp.L.real, resp.L.imag, color=colour, lw=1.4)
+    mag.axhline(0.0, color="0.4", lw=0.8)
+    mag.set_ylabel("|L| (dB)")
+    mag.set_ylim(-40, 40)
+    mag.set_title(r"Open loop $L(e^{j\omega T})$ of the designed loops at 50 Hz (dots: gain "
+                  "crossover, squares: −180°)", fontsize=9, loc="left")
+    mag.legend(fontsize=7, loc="upper right")
+    phase.axhline(-180.0, color="0.4", lw=0.8)
+    phase.set_ylabel("phase (deg)")
+    phase.set_xlabel("ω (rad/s), up to the Nyquist frequency π/T")
+    phase.set_ylim(-360, 0)
+    theta = np.linspace(0, 2 * math.pi, 200)
+    nyq.plot(np.cos(theta), np.sin(theta), color="0.6", lw=0.7, ls=":")
+    nyq.plot([-1.0], [0.0], "x", color="black", ms=8, mew=1.5)
+    nyq.annotate("−1", (-1.0, 0.0), xytext=(-1.25, 0.15), fontsize=8)
+    nyq.set_xlim(-2.2, 1.0)
+    nyq.set_ylim(-2.5, 0.7)
+    nyq.set_aspect("equal", adjustable="box")
+    nyq.set_xlabel("Re L")
+    nyq.set_ylabel("Im L")
+    nyq.set_title("Nyquist (ω > 0): the distance to −1 is the margin", fontsize=9, loc="left")
+    fig.tight_layout()
+    return _save(fig, folder, "loops.png")
+
+
+def figure_data(fig) -> list[tuple]:
+    """Every data series drawn in ``fig``: (panel, series, x label, y label, x, y) per point.
+
+    Lines and markers in data coordinates, scatter points and horizontal segments (``hlines``);
+    decoration in axes coordinates (``axhline``, spans) is not data and is left out.
+    """
+    from matplotlib.collections import LineCollection, PathCollection
+
+    rows = []
+    for n, ax in enumerate(fig.axes):
+        panel = ax.get_title(loc="left") or ax.get_title() or f"panel {n + 1}"
+        xl, yl = ax.get_xlabel(), ax.get_ylabel()
+        series = []
+        for k, line in enumerate(ax.get_lines()):
+            if line.get_transform() != ax.transData:
+                continue
+            label = line.get_label()
+            name = label if label and not label.startswith("_") else f"line {k + 1}"
+            series.append((name, np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)))
+        for k, coll in enumerate(ax.collections):
+            label = coll.get_label()
+            name = label if label and not label.startswith("_") else f"points {k + 1}"
+            if isinstance(coll, PathCollection) and len(coll.get_offsets()):
+                xy = np.asarray(coll.get_offsets(), float)
+                series.append((name, xy[:, 0], xy[:, 1]))
+            elif isinstance(coll, LineCollection):
+                for seg in coll.get_segments():
+                    seg = np.asarray(seg, float)
+                    series.append((name, seg[:, 0], seg[:, 1]))
+        for name, xs, ys in series:
+            for x, y in zip(xs, ys):
+                rows.append((panel, name, xl, yl, float(x), float(y)))
+    return rows
+
+
+def _write_csv(fig, path: Path) -> None:
+    import csv
+
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        out = csv.writer(f)
+        out.writerow(("panel", "series", "x_label", "y_label", "x", "y"))
+        for panel, name, xl, yl, x, y in figure_data(fig):
+            out.writerow((panel, name, xl, yl, f"{x:.10g}", f"{y:.10g}"))
+
+
 def _save(fig, folder: Path, name: str) -> str:
     fig.savefig(folder / name, dpi=DPI)
+    _write_csv(fig, folder / (Path(name).stem + ".csv"))  # the data behind the figure
     import matplotlib.pyplot as plt
 
     plt.close(fig)
@@ -253,7 +376,7 @@ def write_figures(folder: Path, runs: dict, quick: bool) -> list[str]:
     out = []
     for make in (lambda: _position_step(runs, folder), lambda: _force_pi(runs, folder),
                  lambda: _contour(runs, folder, quick), lambda: _insertion(runs, folder, quick),
-                 lambda: _properties(runs, folder)):
+                 lambda: _properties(runs, folder), lambda: _loops(runs, folder, quick)):
         name = make()
         if name:
             out.append(name)

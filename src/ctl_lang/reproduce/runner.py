@@ -47,11 +47,18 @@ class Run:
     cost: float = 1.0
 
     def command_line(self) -> str:
-        """The equivalent ``ctl run`` command, for the report."""
-        parts = ["ctl run", self.program]
+        """The equivalent ``ctl run`` command, for the report: it runs as printed from the
+        current folder (the experiment's path relative to it when it lies below, else absolute)."""
+        import shlex
+
+        path = experiment_path(self.program)
+        relative = os.path.relpath(path)
+        parts = ["ctl run", shlex.quote(relative if not relative.startswith("..") else path)]
         if self.task:
-            parts.append(f"--task {self.task}")
-        parts += [f"-p '{k}={v}'" for k, v in self.overrides]
+            parts.append(f"--task {shlex.quote(self.task)}")
+        parts += [f"-p {shlex.quote(f'{k}={v}')}" for k, v in self.overrides]
+        if self.seed:
+            parts.append(f"--seed {self.seed}")
         return " ".join(parts)
 
 
