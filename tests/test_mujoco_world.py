@@ -208,8 +208,9 @@ def test_push_contact_is_far_stiffer_than_the_wrist():
         depths.append(backend.tool_pose()[0][2] - 1.0)  # how far the stylus sank into the table
     k_series = np.polyfit(pushes, forces, 1)[0]
     k_contact = np.polyfit(depths, forces, 1)[0]
-    assert k_contact > 100 * k_wrist
-    assert k_series == pytest.approx(k_wrist, rel=0.01)  # the wrist's compliance dominates
+    assert k_contact > 50 * k_wrist  # 238 N/mm against 3.125 N/mm (docs/mujoco.md)
+    assert k_series == pytest.approx(k_wrist * k_contact / (k_wrist + k_contact), rel=0.002)
+    assert k_series == pytest.approx(k_wrist, rel=0.02)  # the wrist's compliance dominates
 
 
 def test_press_on_wall3d_reaches_the_setpoint_and_reads_positive():

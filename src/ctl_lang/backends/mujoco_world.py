@@ -85,11 +85,11 @@ __all__ = ["MujocoBackend", "FlangeDriver", "PointDriver", "load_driver", "DEFAU
 
 MM = 1e-3
 CONE = "elliptic"
-# contact impedance (solimp dmax): a frictionless contact 380x stiffer than the default wrist;
-# a frictional one 36x, the stiffest that slides smoothly at 50 mm/s with friction 0.3 and at
-# 20 mm/s with friction 1 (MuJoCo's convex soft contacts push sliding surfaces apart in
-# proportion to friction x slip velocity: stiffer contacts lose and regain touch every few steps)
-FRICTIONLESS_DMAX = 0.99
+# contact impedance (solimp dmax), measured in docs/mujoco.md: with the default wrist a
+# frictionless contact is 76x stiffer than the wrist, a frictional one 36x. Stiffer contacts
+# chatter: MuJoCo's convex soft contacts push sliding surfaces apart in proportion to friction x
+# slip velocity, and a light tool on the concave arc's facets loses and regains touch.
+FRICTIONLESS_DMAX = 0.95
 FRICTION_DMAX = 0.9
 DEFAULT_DAMPING = 0.7  # fraction of critical of the wrist's stiffest axis, for a plan without `damping`
 _TRANSLATIONS = ("x", "y", "z")

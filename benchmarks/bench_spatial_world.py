@@ -1,0 +1,134 @@
+"""Speed and smoothness of the bare MuJoCo spatial world (``arm point``), no compiler, no executor.
+
+Prints, for hand-written loops of ``reset`` / ``read`` / ``command`` / ``step``:
+
+- ``contour3d``: the whole 1154 mm edge at 10 mm/s (and 20 mm/s with ``--fast``), the stylus
+  pressed 10 N on the edge and 5 N on the table by I force laws along the measured normal; the
+  real-time factor, the force along the path per piece (mean, standard deviation, peak to
+  peak), and whether the stylus stayed in contact;
+- ``wall3d``: a 5 N press held for 60 s, its real-time factor;
+- the cost of one period split into the backend's own Python and MuJoCo's steps.
+
+Not a test: the figures vary with the machine and its load. Run:
+``.venv/bin/python benchmarks/bench_spatial_world.py [--fast]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from ctl_lang.backends.base import BackendOptions, Twist6
+from ctl_lang.backends.mujoco_world import MujocoBackend
+from ctl_lang.backends.worlds import contour
+from ctl_lang.compiler.plan import RobotPlan, WorldPlan
+
+COMPLIANCE = {"x": 0.32, "y": 0.32, "z": 0.32, "ax": 2e-5, "ay": 2e-5, "az": 1e-4}
+GAIN = 0.32 * 0.5 * 11.0  # an I force law, kb = wp/2, normalised by the compliance (mm/s per N)
+
+
+def backend(world: str, params=None, rate: float = 100.0) -> MujocoBackend:
+    b = MujocoBackend()
+    b.reset(BackendOptions(RobotPlan(compliance=dict(COMPLIANCE), rate=rate),
+                           WorldPlan(name=world, params=params or {}, space="spatial")))
+    return b
+
+
+def follow_contour(speed: float) -> dict:
+    """Run the whole edge; returns the wall time, the simulated time and the per-piece forces."""
+    b = backend("contour3d")
+    edge = contour(gap=5.0)
+    n = np.array([0.0, 1.0])
+    samples = []  # (arc length s along the edge, |F_xy|, fz)
+    t0 = time.perf_counter()
+    s_edge = 0.0
+    while s_edge < edge.length - 5.0 and b.read().t < 2.0 * edge.length / speed:
+        st = b.read()
+        f = np.array(st.wrench[:2])
+        norm = math.hypot(f[0], f[1])
+        if norm > 1.0:
+            n = f / norm
+        tangent = np.array([n[1], -n[0]])
+        v = speed * tangent * (norm > 1.0) + GAIN * (10.0 - f @ n) * n
+        b.command(Twist6(v[0], v[1], GAIN * (5.0 - st.wrench.fz)))
+        b.step()
+        st = b.read()
+        s_edge, _ = edge.nearest((st.pose.x, st.pose.y))
+        samples.append((s_edge, math.hypot(st.wrench.fx, st.wrench.fy), st.wrench.fz))
+    wall = time.perf_counter() - t0
+    return {"wall": wall, "sim": b.read().t, "samples": np.array(samples), "edge": edge}
+
+
+def piece_table(run: dict) -> list[str]:
+    samples, edge = run["samples"], run["edge"]
+    lines = []
+    names = {("line", 0): "straight", ("arc", 1): "convex", ("arc", -1): "concave"}
+    for piece in edge.pieces:
+        kind = names[(piece.kind, int(math.copysign(1, piece.sweep)) if piece.kind == "arc" else 0)]
+        # skip 20 mm after each join: the force settles there (the law has no feedforward)
+        inside = (samples[:, 0] > piece.s0 + 20.0) & (samples[:, 0] < piece.s0 + piece.length - 5.0)
+        f = samples[inside, 1]
+        z = samples[inside, 2]
+        if len(f) < 10:
+            continue
+        lines.append(f"  {kind:8s} s {piece.s0:6.1f}..{piece.s0 + piece.length:6.1f} mm: |F_xy| mean {f.mean():6.3f} N "
+                     f"std {f.std():.4f} N p-p {np.ptp(f):.4f} N; fz mean {z.mean():.3f} N std {z.std():.4f} N")
+    return lines
+
+
+def press_wall(seconds: float = 60.0) -> tuple[float, float]:
+    b = backend("wall3d")
+    ticks = int(seconds / b.period)
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        st = b.read()
+        b.command(Twist6(0.0, 0.0, GAIN * (5.0 - st.wrench.fz)))
+        b.step()
+    return time.perf_counter() - t0, b.read().t
+
+
+def period_split(world: str = "contour3d", periods: int = 2000) -> tuple[float, float]:
+    """Microseconds per period: the whole step, and the MuJoCo steps alone (same model, same n)."""
+    b = backend(world)
+    for _ in range(200):
+        st = b.read()
+        b.command(Twist6(0.0, GAIN * (10.0 - st.wrench.fy), GAIN * (5.0 - st.wrench.fz)))
+        b.step()
+    twist = Twist6(0.0, 0.0, 0.0)
+    t0 = time.perf_counter()
+    for _ in range(periods):
+        b.command(twist)
+        b.step()
+    whole = (time.perf_counter() - t0) / periods
+    t0 = time.perf_counter()
+    for _ in range(periods):
+        mujoco.mj_step(b.model, b.data, b.substeps)
+    bare = (time.perf_counter() - t0) / periods
+    return whole * 1e6, bare * 1e6
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fast", action="store_true", help="also run the contour at 20 mm/s")
+    args = parser.parse_args()
+    for speed in (10.0, 20.0) if args.fast else (10.0,):
+        run = follow_contour(speed)
+        s_end = run["samples"][-1, 0]
+        lost = int(np.sum(run["samples"][:, 1] < 0.5))
+        print(f"contour3d at {speed:g} mm/s: {run['sim']:.1f} s simulated in {run['wall']:.2f} s: "
+              f"{run['sim'] / run['wall']:.0f}x real time; reached s = {s_end:.0f} mm; "
+              f"readings below 0.5 N: {lost}")
+        print("\n".join(piece_table(run)))
+    wall, sim = press_wall()
+    print(f"wall3d 5 N press: {sim:.0f} s simulated in {wall:.2f} s: {sim / wall:.0f}x real time")
+    whole, bare = period_split()
+    print(f"one 100 Hz period of contour3d: {whole:.0f} us, of which MuJoCo's 10 steps {bare:.0f} us "
+          f"({bare / whole * 100:.0f} %)")
+
+
+if __name__ == "__main__":
+    main()
