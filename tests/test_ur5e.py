@@ -13,6 +13,8 @@ import pytest
 from ctl_lang.backends import ur5e, ur5e_model
 from ctl_lang.backends.ur5e import ArmBench
 
+PROGRAMS = __import__("pathlib").Path(__file__).resolve().parents[1] / "programs"
+
 OMEGA, ZETA = 11.0, 0.75
 
 
@@ -265,3 +267,118 @@ def test_the_arm_presses_on_wall3d_like_the_ideal_robot():
     assert fz_arm[-1] == pytest.approx(10.0, abs=0.2)  # at the setpoint
     # the same force history as on the ideal robot, within a few percent of the setpoint
     assert np.abs(fz_arm - fz_point).max() < 0.05 * 10.0
+
+
+# ---- programs on the arm: supervision, the contour, the insertion ------------------------------------------
+
+FAULT_PROGRAM = """
+world wall3d { gap = 50 mm }
+robot {
+    arm ur5e
+    compliance { x: 0.32 mm/N  y: 0.32 mm/N  z: 0.32 mm/N
+                 ax: 0.00002 rad/(N*mm)  ay: 0.00002 rad/(N*mm)  az: 0.0001 rad/(N*mm) }
+    rate 100 Hz
+}
+frame tool { origin at tool  orientation fixed to tool }
+move compliantly in tool {
+    x:  velocity VX mm/s
+    y:  velocity 0 mm/s
+    z:  velocity VZ mm/s
+    ax: velocity WX rad/s
+    ay: velocity 0 rad/s
+    az: velocity WZ rad/s
+} until time > 40 s => done
+"""
+
+# (what the program does, its twist, the fault's words); the base stands at +x, the table is +z
+FAULTS = [
+    ("turn too fast", dict(WZ=4.0), "q6 (wrist 3) at 229°/s, over its 180°/s"),
+    ("turn past 360 degrees", dict(WZ=2.5), "q6 (wrist 3) at 36"),
+    ("leave the reach", dict(VX=-150.0), "beyond the arm's 850 mm reach"),
+    ("rise until the elbow is stretched", dict(VZ=-30.0), "singularity of the elbow (q3)"),
+    ("tilt the forearm into the table", dict(WX=0.3), "touches `table`"),
+]
+
+
+def fault_program(**twist) -> str:
+    values = {"VX": 0.0, "VZ": 0.0, "WX": 0.0, "WZ": 0.0, **twist}
+    text = FAULT_PROGRAM
+    for key, value in values.items():
+        text = text.replace(key, f"{value:g}")
+    return text
+
+
+@pytest.mark.parametrize("what,twist,words", FAULTS, ids=[f[0] for f in FAULTS])
+def test_each_supervision_fault_is_a_safe_stop_naming_the_joint(what, twist, words):
+    from ctl_lang import compile_program
+    from ctl_lang.backends.mujoco_world import MujocoBackend
+    from ctl_lang.runtime import execute
+    plan = compile_program(fault_program(**twist), "fault.ctl")
+    result = execute(plan, MujocoBackend(), watchdog=0)
+    assert result.outcome == "stopped"
+    assert words in result.message
+    assert len(result.trace) > 0 and "q6" in result.trace.columns  # the trace is kept, joints in it
+
+
+def test_ctl_run_exits_3_on_an_arm_fault(tmp_path):
+    import subprocess
+    import sys
+    program = tmp_path / "fast.ctl"
+    program.write_text(fault_program(WZ=4.0))
+    done = subprocess.run([sys.executable, "-m", "ctl_lang", "run", str(program)], capture_output=True,
+                          text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 3, done.stdout + done.stderr
+    assert "safe stop: joint q6 (wrist 3)" in done.stdout
+    assert "Traceback" not in done.stderr
+    header = (tmp_path / "fast.trace.csv").read_text().splitlines()[0].split(",")
+    assert {"q1", "q2", "q3", "q4", "q5", "q6"} <= set(header)
+
+
+def on_the_arm(text: str) -> str:
+    lines = [("    arm ur5e" if line.strip().startswith("arm ") else line) for line in text.splitlines()]
+    if not any(line.strip() == "arm ur5e" for line in lines):
+        lines = [line + ("\n    arm ur5e" if line.startswith("robot {") else "") for line in lines]
+    return "\n".join(lines) + "\n"
+
+
+def test_contour3d_runs_on_the_arm_within_15_percent_of_the_prediction():
+    # the prediction: eq. (25) with the position loop's lag (docs/laws.md), which the compiler
+    # gives for every contour move
+    from ctl_lang import compile_program
+    from ctl_lang.backends.mujoco_world import MujocoBackend
+    from ctl_lang.backends.worlds import build_world
+    from ctl_lang.compiler.plan import WorldPlan
+    from ctl_lang.runtime import execute
+    text = on_the_arm((PROGRAMS / "contour3d.ctl").read_text())
+    plan = compile_program(text, "contour3d.ctl")
+    assert plan.robot.arm == "ur5e"
+    result = execute(plan, MujocoBackend(), watchdog=0)
+    assert result.outcome == "done", result.message
+    tr = result.trace
+    follow = tr["move"] == 1
+    edge = build_world(WorldPlan(name="contour"))
+    s = np.array([edge.arc_length(p) for p in zip(tr["x"][follow], tr["y"][follow])])
+    joins = np.array([0.0] + [p.s0 for p in edge.pieces[1:]])
+    away = np.min(np.abs(s[:, None] - joins[None, :]), axis=1) > 40.0
+    kinds = np.array([edge.piece_at(v) for v in s])
+    prediction = plan.sequence[1].directions["y"].predictions["arc_force_error_with_lag"]
+    error = tr["sp_y"][follow] - tr["fy"][follow]
+    assert np.mean(error[(kinds == "convex") & away]) == pytest.approx(prediction, rel=0.15)
+    assert -np.mean(error[(kinds == "concave") & away]) == pytest.approx(prediction, rel=0.15)
+    assert np.max(np.abs(tr["fz"][follow][(kinds == "straight") & away] - 5.0)) < 0.5
+
+
+@pytest.mark.parametrize("tilt", [(3, 0), (-3, 0), (0, 3), (0, -3)], ids=str)
+def test_insertion3d_inserts_on_the_arm(tilt):
+    import re
+    from ctl_lang import compile_program
+    from ctl_lang.backends.mujoco_world import MujocoBackend
+    from ctl_lang.runtime import execute
+    text = re.sub(r"world insertion3d \{[^}]*\}",
+                  f"world insertion3d {{ tilt = ({tilt[0]} deg, {tilt[1]} deg), offset = (0.5 mm, -0.5 mm) }}",
+                  on_the_arm((PROGRAMS / "insertion3d.ctl").read_text()))
+    plan = compile_program(text, "insertion3d.ctl")
+    assert plan.robot.arm == "ur5e"
+    result = execute(plan, MujocoBackend(), watchdog=0)
+    assert result.outcome == "done", result.message
+    assert result.moves[-1].final["z"] > 43.0
