@@ -1,6 +1,7 @@
 # test_repl.py - scripted `ctl repl` sessions: definitions, moves, errors, :save replayed by `ctl run`
 import io
 import json
+import re
 import subprocess
 import sys
 
@@ -263,7 +264,10 @@ def test_state_plan_trace_and_help(tmp_path):
     assert "world wall { gap = 5 mm }" in state and "since the start state: 1 execution" in state
     assert "params       press" in state and "frames       f" in state
     assert s.submit(":plan")
-    assert "y   force 10 N" in lines[-1] and "PI kp 1, ki 11 /s (designed)" in lines[-1] and "K_vx" in lines[-1]
+    plan = lines[-1]  # the table and prediction lines of `ctl compile`, with units
+    assert re.search(r"\by +force +10 N +PI kp 1, ki 11 /s \(designed\) +3\.52 mm/\(s\*N\)", plan)
+    assert "y: approach 35.2 mm/s" in plan and "stable (gain margin" in plan
+    assert "True" not in plan and "stable_with_one_more_tick" not in plan
     csv = tmp_path / "t.csv"
     assert s.submit(f":trace {csv}")
     header = csv.read_text().splitlines()[0].split(",")

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["register", "handle", "format_plan"]
+from ..compiler.plan import is_rotation
+
+__all__ = ["register", "handle", "format_plan", "robot_text", "direction_rows", "prediction_text",
+           "contour_text"]
 
 
 def register(subparsers) -> None:
@@ -148,33 +151,57 @@ def _matrix_lines(matrix) -> list[str]:
     return out
 
 
+_LIMIT_UNITS = {"force": "N", "torque": "N*mm", "velocity": "mm/s", "angular_velocity": "rad/s"}
+
+
+def robot_text(robot) -> tuple[str, str, str]:
+    """The robot as three phrases with units: position loop and rate, compliance, limits ('')."""
+    head = f"position loop {_g(robot.omega)} rad/s, zeta {_g(robot.zeta)}, {_g(robot.rate)} Hz"
+    comp = ", ".join(f"{k} {_g(v)} {'rad/(N*mm)' if is_rotation(k) else 'mm/N'}"
+                     for k, v in robot.compliance.items())
+    limits = ", ".join(f"{k.replace('_', ' ')} {_g(v)} {_LIMIT_UNITS.get(k, '')}".rstrip()
+                       for k, v in robot.limits.items() if v is not None)
+    return head, f"compliance {comp}", f"limits {limits}" if limits else ""
+
+
+def direction_rows(move) -> list[str]:
+    """The table of a move's directions: mode, setpoint, law and gains, K_vx (with units)."""
+    rows = [("dir", "mode", "setpoint", "law", "K_vx")]
+    for d in move.directions.values():
+        rows.append((d.name, d.mode, _setpoint(d), _law(d), _kvx(d)))
+    widths = [max(len(row[c]) for row in rows) for c in range(5)]
+    return [("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths))).rstrip() for row in rows]
+
+
+def prediction_text(direction) -> str:
+    """What the compiler predicts for a direction, in one line with units (also the REPL's :plan)."""
+    return _predictions(direction)
+
+
+def contour_text(contour: dict) -> str:
+    """The contour prediction of a move, in one line with units."""
+    return _contour_line(contour)
+
+
 def format_plan(plan) -> str:
     """The plan as a person reads it: a header, then one table per move in execution order."""
     r = plan.robot
     world = plan.world.name or plan.world.path or "-"
-    lines = [f"{plan.source}: world {world}; robot position loop {_g(r.omega)} rad/s, zeta {_g(r.zeta)}, "
-             f"{_g(r.rate)} Hz"]
-    comp = ", ".join(f"{k} {_g(v)}" for k, v in r.compliance.items())
-    lines.append(f"  compliance {comp} (mm/N, rotations rad/(N*mm))")
+    head, compliance, limits = robot_text(r)
+    lines = [f"{plan.source}: world {world}; robot {head}", f"  {compliance}"]
     if getattr(r, "compliance_centre", None):
         lines.append(f"  compliance centre at ({', '.join(_g(v) for v in r.compliance_centre)}) mm from the tool tip, "
                      f"tool axes; arm {r.arm}")
     elif getattr(plan.world, "space", "planar") == "spatial":
         lines.append(f"  arm {r.arm}")
-    limits = ", ".join(f"{k} {_g(v)}" for k, v in r.limits.items() if v is not None)
     if limits:
-        lines.append(f"  limits {limits}")
+        lines.append(f"  {limits}")
     shown_matrix = None
     for i, move in enumerate(plan.sequence, 1):
         lines.append("")
         lines.append(f"move {i}: task {move.task}, line {move.line} (frame {move.frame.name}, "
                      f"origin at {move.frame.origin}, orientation {move.frame.orientation})")
-        rows = [("dir", "mode", "setpoint", "law", "K_vx")]
-        for d in move.directions.values():
-            rows.append((d.name, d.mode, _setpoint(d), _law(d), _kvx(d)))
-        widths = [max(len(row[c]) for row in rows) for c in range(5)]
-        for row in rows:
-            lines.append(("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths))).rstrip())
+        lines.extend(direction_rows(move))
         matrix = getattr(move, "compliance_matrix", None)
         if matrix is not None and _coupled(matrix) and matrix != shown_matrix:
             lines.extend(_matrix_lines(matrix))

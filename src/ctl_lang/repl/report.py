@@ -220,52 +220,32 @@ def plan_warnings(plan) -> list:
 
 
 def plan_text(rec) -> str:
-    """``:plan``: the last execution's moves as the compiler planned them."""
+    """``:plan``: the last execution's moves as the compiler planned them — the same table and
+    prediction lines as ``ctl compile`` (units everywhere), with lines of the text you typed."""
+    from ..commands.compile import contour_text, direction_rows, prediction_text, robot_text
+
     plan = rec.plan
-    out = []
-    robot = plan.robot
-    out.append(f"robot: position loop omega {robot.omega:g} rad/s, zeta {robot.zeta:g}; "
-               f"rate {robot.rate:g} Hz; compliance "
-               + ", ".join(f"{k} {v:g}" for k, v in robot.compliance.items()))
+    head, compliance, limits = robot_text(plan.robot)
+    out = [f"robot: {head}; {compliance}" + (f"; {limits}" if limits else "")]
     for i, m in enumerate(plan.sequence, 1):
         file, line = _where(rec.combined, m.line)
         f = m.frame
         out.append(f"move {i} ({m.task}, {file}:{line}) in frame {f.name}: origin at {f.origin}, "
                    f"orientation {f.orientation}")
+        out.extend(direction_rows(m))
         for name, d in m.directions.items():
-            if d.mode == "track":
-                what = f"track on {d.source}"
-            else:
-                sp = "ramp" if d.setpoint_expr is not None else f"{d.setpoint:g} {d.setpoint_unit}"
-                what = f"{d.mode} {sp}"
-            law = d.law.describe(origin=True) if d.law else ""
-            row = f"    {name:<3} {what:<24} {law}"
-            if d.K_vx is not None:
-                row += f"  K_vx {d.K_vx:.3g}"
-            if d.approach_speed is not None:
-                row += f"  approach {d.approach_speed:.3g}"
-            out.append(row.rstrip())
-            for key, value in (d.predictions or {}).items():
-                if key in ("K_vx", "approach_speed"):
-                    continue  # already on the direction's line
-                out.append(f"          {key}: {_value(value)}")
-        for key, value in (m.predictions or {}).items():
-            out.append(f"    predicted {key}: {_value(value)}")
+            if d.predictions:
+                out.append(f"  {name}: {prediction_text(d)}")
+        contour = (m.predictions or {}).get("contour")
+        if contour:
+            out.append(contour_text(contour))
         for u in m.until:
             _, uline = _where(rec.combined, u.line)
             outcome = u.outcome + (f' "{u.message}"' if u.message else "")
-            out.append(f"    until {u.text} => {outcome}   (line {uline})")
+            out.append(f"  until {u.text} => {outcome}   (line {uline})")
         for w in m.warnings:
-            out.append(f"    warning: {w.message}")
+            out.append(f"  warning: {w.message}")
     return "\n".join(out)
-
-
-def _value(value) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    if isinstance(value, dict):
-        return ", ".join(f"{k} {_value(v)}" for k, v in value.items())
-    return str(value)
 
 
 def help_text(commands) -> str:
