@@ -98,7 +98,9 @@ def assert_same_outcomes(repl_moves: list[dict], run_json: dict, saved_text: str
     ("task t {\n\n", True),  # empty lines inside a block do not end it
     ("param a = 1 mm/s 3", False),  # a syntax error is complete: it gets reported
     (":save out.ctl", False),
-    ('move compliantly in f { x: velocity 0 mm/s } until { time > 1 s => fail "open', True),
+    # an unterminated string is an error at once (a string ends on its line); waiting for more
+    # made every later line, `:list` included, part of the string
+    ('move compliantly in f { x: velocity 0 mm/s } until { time > 1 s => fail "open', False),
 ])
 def test_needs_more(text, more):
     assert needs_more(text) is more

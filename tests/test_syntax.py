@@ -142,7 +142,9 @@ def test_is_complete_for_the_repl():
     assert is_complete("param a = 1 mm")
     assert not is_complete("frame f {")
     assert not is_complete("task t { " + MOVE)
-    assert not is_complete('world "abc')
+    # a string cannot go on past its line: unterminated, it is an error to report now (waiting
+    # for more made the REPL swallow every later line into the string)
+    assert is_complete('world "abc')
     assert is_complete("param = 3")  # a real error is complete, so it gets reported
 
 

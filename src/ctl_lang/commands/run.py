@@ -91,7 +91,9 @@ def default_trace_path(program_path: str) -> str:
 def plot_file(path: str) -> str:
     """The file a plot is written to: ``path``, with ``.png`` added when it has no extension
     (as matplotlib does), so that the path printed is the file written."""
-    return path if os.path.splitext(path)[1] else path + ".png"
+    if os.path.splitext(path)[1] or os.path.isdir(path) or path.endswith(os.sep):
+        return path  # a folder stays one, so that it is refused as such
+    return path + ".png"
 
 
 def handle(args) -> int:

@@ -113,6 +113,26 @@ class Combined:
         return None
 
 
+#: Commands whose file argument is written (checked as an output before anything is done).
+_OUTPUT_COMMANDS = ("trace", "plot", "save")
+
+
+def _statement_end(source: str, end: int, following) -> int:
+    """Where a statement's text really ends: its span, plus any closing parentheses after it.
+
+    A node's span ends at its last *node*; the `)` of a parenthesised value at the end of a
+    statement (`param a = (1 N)`, `… until (time > 0.1 s)`) is a token outside it, and an entry
+    cut at the span lost it (the session's program then failed to parse).
+    """
+    stop = following[0].span.start_pos if following else len(source)
+    pos = end
+    while pos < stop and (source[pos] == ")" or source[pos].isspace()):
+        pos += 1
+    while pos > end and source[pos - 1].isspace():
+        pos -= 1
+    return pos
+
+
 def build_combined(defs: dict, extra: Optional[Entry] = None) -> Combined:
     """The definitions (by kind: world, robot, params, frames, tasks) then ``extra``."""
     ordered = sorted(defs.values(), key=lambda e: _KIND_ORDER.index(e.key[0]))
@@ -247,9 +267,10 @@ class Session:
         except CtlSyntaxError as exc:
             self._error(exc.render(source), records=exc.records())
             return False
-        for stmt in program.statements:
+        for k, stmt in enumerate(program.statements):
             sp = stmt.span
-            entry = Entry(self.number, stmt, source[sp.start_pos:sp.end_pos], source, file,
+            end = _statement_end(source, sp.end_pos, program.statements[k + 1:])
+            entry = Entry(self.number, stmt, source[sp.start_pos:end], source, file,
                           sp.line, sp.col)
             if not self.accept(entry):
                 return False
@@ -455,11 +476,22 @@ class Session:
             self._usage_error(name, f"cannot read the file name: {exc}")
             return None
         if not parts and default:
-            return default
+            parts = [default]
         if len(parts) != 1:
             self._usage_error(name, "give one file name")
             return None
-        return os.path.expanduser(parts[0])
+        from ..commands.common import output_path
+        from ..commands.run import plot_file
+        path = os.path.expanduser(parts[0])
+        if name == "plot":
+            path = plot_file(path)  # the name printed is the file written (`noext` -> noext.png)
+        if name in _OUTPUT_COMMANDS:
+            try:  # a folder, a missing folder, no permission: said now, not as a crash later
+                output_path(path, f":{name}")
+            except CtlError as exc:
+                self._error(exc.render())
+                return None
+        return path
 
     def cmd_help(self, rest: str):
         if rest:
@@ -535,7 +567,7 @@ class Session:
                               title=f"ctl repl [{rec.entry.number}] {head}  —  {result.outcome}: "
                                     f"{result.message}",
                               lines=lambda line: report._where(rec.combined, line)[1])
-        except ImportError as exc:
+        except (ImportError, OSError, ValueError) as exc:  # no matplotlib, a full disk, a bad format
             self._error(render([Diagnostic(f"cannot draw: {exc}", file=":plot")]))
             return False
         self.out(f"plot written to {path}")
@@ -548,7 +580,11 @@ class Session:
         result = self._last_result("trace")
         if result is None:
             return False
-        engine.write_trace(result, path)
+        try:
+            engine.write_trace(result, path)
+        except OSError as exc:  # a full disk, a file that went away
+            self._error(render([Diagnostic(f"cannot write {path}: {exc.strerror or exc}", file=":trace")]))
+            return False
         self.out(f"trace written to {path}")
         return True
 

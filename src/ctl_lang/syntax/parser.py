@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Optional
 
 from lark import Lark, Token, Tree
-from lark.exceptions import UnexpectedCharacters, UnexpectedInput
+from lark.exceptions import UnexpectedInput
 
 from ..errors import CtlSyntaxError
 from . import ast
@@ -98,11 +98,14 @@ def _glued_diagnostic(exc: _GluedKeyword, text: str, path: str):
     col = exc.start - (text.rfind("\n", 0, exc.start) + 1) + 1
     keyword, word = str(exc.token), exc.word
     rest = word[len(keyword):] if word.startswith(keyword) else None
-    hint = (f"put a space between the keyword and the name: `{keyword} {rest}`" if rest
-            else f"`{keyword}` is a keyword; keywords are whole words, separated by spaces")
+    if rest and len(word) <= 40:
+        hint = (f"did you mean `{keyword}`? A keyword is a whole word: write `{keyword} {rest}` "
+                f"if `{rest}` is a name")
+    else:
+        hint = f"`{keyword}` is a keyword; keywords are whole words, separated by spaces"
     shown = word if len(word) <= 40 else word[:39] + "…"
-    return Diagnostic(f"unexpected word `{shown}`: a keyword needs a space after it", line, col,
-                      path, hint=hint, end_col=col + min(len(word), 40), code="syntax")
+    return Diagnostic(f"unknown word `{shown}`", line, col, path, hint=hint,
+                      end_col=col + min(len(word), 40), code="syntax")
 
 
 def _cache_path():
@@ -502,9 +505,10 @@ def is_complete(text: str) -> bool:
     try:
         interactive = parser.parse_interactive(text)
         interactive.exhaust_lexer()
-    except UnexpectedCharacters as exc:
-        return not text[exc.pos_in_stream:].lstrip().startswith('"')
     except UnexpectedInput:
+        # a bad character is an error to report now; so is an unterminated string, which cannot
+        # be continued (a string ends on its line): waiting for more made the REPL swallow the
+        # rest of the session into it
         return True
     accepts = interactive.accepts()
     return "$END" in accepts or not accepts
