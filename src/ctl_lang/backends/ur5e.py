@@ -170,7 +170,9 @@ class Ur5eDriver:
         self.zeta = float(zeta if zeta is not None else getattr(robot, "zeta", 0.75))
         self.servo = servo or getattr(robot, "servo", "computed_torque") or "computed_torque"
         if self.servo not in ("computed_torque", "independent"):
-            raise ValueError(f"unknown servo `{self.servo}` (computed_torque or independent)")
+            raise BackendError(f"unknown servo `{self.servo}` (the UR5e has computed_torque and independent)")
+        if not (self.omega > 0 and self.zeta > 0 and math.isfinite(self.omega) and math.isfinite(self.zeta)):
+            raise BackendError(f"the joint position loops need omega > 0 and zeta > 0, got {self.omega}, {self.zeta}")
         self.kp = self.omega ** 2
         self.kd = 2.0 * self.zeta * self.omega
         if base_pos is None:
