@@ -50,8 +50,9 @@ def read_csv(path) -> list[dict]:
 
 
 def comparable(rows):
-    """Rows without the wall time (the only thing a worker may change)."""
-    return [{k: v for k, v in sorted(r.items()) if k != "wall_time"} for r in sorted(rows, key=lambda r: r["run"])]
+    """Rows without the wall and CPU time (the only things a worker may change)."""
+    return [{k: v for k, v in sorted(r.items()) if k not in ("wall_time", "cpu_time")}
+            for r in sorted(rows, key=lambda r: r["run"])]
 
 
 @pytest.fixture(scope="module")

@@ -191,7 +191,7 @@ def run_job(program: ProgramSpec, job: Job) -> dict:
     from ..runtime import execute
     from .results import summarise
 
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     row: dict = {"run": job.index, "point": job.point, "draw": job.draw, "repeat": job.repeat,
                  "seed": job.seed, **dict(job.values)}
     backend = None
@@ -214,7 +214,9 @@ def run_job(program: ProgramSpec, job: Job) -> dict:
                 backend.close()
             except Exception:
                 pass
+    # not columns of sweep.csv (they vary with the machine's load): for benchmarks and sweep.json
     row["wall_time"] = time.perf_counter() - started
+    row["cpu_time"] = time.process_time() - cpu
     return row
 
 

@@ -93,7 +93,8 @@ def _heat_map(fig, ax, sweep, rows, styles) -> None:
     # cells on index positions, labelled with the values (a list need not be evenly spaced)
     # white (nothing succeeds) to green (everything does): the cause markers stay visible
     image = ax.imshow(rate, origin="lower", cmap="Greens", vmin=-0.15, vmax=1.0, aspect="auto")
-    colorbar = fig.colorbar(image, ax=ax, fraction=0.05, pad=0.02)
+    colorbar = fig.colorbar(image, ax=ax, fraction=0.05, pad=0.02, ticks=[0, 0.25, 0.5, 0.75, 1])
+    colorbar.ax.set_yticklabels(["0", "25 %", "50 %", "75 %", "100 %"])
     colorbar.set_label("success rate")
     shown = set()
     for (x, y), members in cells.items():
@@ -109,7 +110,10 @@ def _heat_map(fig, ax, sweep, rows, styles) -> None:
     ax.set_ylabel(_label(ax_y))
     _ticks(ax.set_xticks, xs)
     _ticks(ax.set_yticks, ys)
-    over = [a.target.name for a in sweep.axes[2:]]
+    over = [a.target.name for a in sweep.axes[2:] if len(a.values) > 1]
+    over += [s.target.name for s in sweep.samples]
+    if sweep.seeds > 1:
+        over.append(f"{sweep.seeds} noise seeds")
     extra = f", over {', '.join(over)}" if over else ""
     ax.set_title(f"success by {ax_x.target.name} and {ax_y.target.name}{extra}\n"
                  "(marker: the cause of most failures in the cell)", fontsize=9)

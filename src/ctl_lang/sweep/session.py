@@ -88,7 +88,7 @@ def run_sweep(sweep: Sweep, engine: Engine, out: str | Path = ".", *, resume: bo
                 log.append(row)
                 if progress is not None:
                     progress.update(len(rows), sum(1 for r in rows.values() if r["outcome"] != "done"))
-            run.interrupted = should_stop() or len(rows) < len(jobs)
+            run.interrupted = len(rows) < len(jobs)  # a signal after the last run is no interrupt
     except KeyboardInterrupt:  # a second signal: leave at once with what is written
         run.interrupted = True
     finally:

@@ -1,0 +1,153 @@
+# bench_sweep.py - how a sweep scales: runs/s on 1 and 2 local workers, Dask beside local, 500 runs
+"""Throughput of ``ctl sweep`` (figures for the README; not a test).
+
+1. Runs per second of the insertion map (the 55 runs of ``ctl reproduce``'s grid) on 1 and 2
+   local worker processes, each pool warmed up first (its start-up is reported apart).
+   Target: 2 workers >= 1.8x the runs/s of 1 on 2 cores.
+2. Runs of about 1 s (``programs/contour.ctl`` at 5.5-6.5 mm/s, ~200 s of robot time each) on
+   2 local processes and on a 2-worker Dask ``LocalCluster`` (worker processes, one thread each).
+   Target: Dask within 10 % of local processes.
+3. A 500-run sweep (the insertion experiment over tilt x offset x friction): wall time on 1 and 2
+   local workers, and the model for more: ``T(n) = T0 + N * max(t / n, c) + t``, with ``t`` a
+   run's CPU time in a worker, ``c`` the parent's CPU time per run (dispatch, row, CSV line;
+   the parent works while the workers do) and ``T0`` the pool's start-up, all measured.
+
+The machine is shared: figures vary from run to run by the load of others; ``--repeat`` takes
+the best, and each line prints the load average it ran under.
+
+    .venv/bin/python benchmarks/bench_sweep.py [--repeat 2] [--skip-dask] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+from ctl_lang.reproduce import claims as cl  # noqa: E402
+from ctl_lang.reproduce.runner import experiment_path  # noqa: E402
+from ctl_lang.sweep import build_sweep, open_executor, run_sweep  # noqa: E402
+from ctl_lang.sweep.engine import map_unordered  # noqa: E402
+
+INSERTION = experiment_path("insertion.ctl")
+CONTOUR = str(ROOT / "programs" / "contour.ctl")
+
+
+def warm_up(engine) -> float:
+    """Start every worker (imports, grammar) with one short run each; returns the seconds."""
+    sweep = build_sweep(INSERTION, ["tilt=0deg", "robot.noise=0N"], seeds=engine.capacity)
+    started = time.perf_counter()
+    from functools import partial
+
+    from ctl_lang.sweep.engine import run_job
+    list(map_unordered(engine, partial(run_job, sweep.program), sweep.jobs()))
+    return time.perf_counter() - started
+
+
+def timed_sweep(sweep, engine):
+    """(wall s, parent CPU s, worker CPU s summed over the runs) of one whole sweep."""
+    with tempfile.TemporaryDirectory() as out:
+        started, cpu = time.perf_counter(), time.process_time()
+        run = run_sweep(sweep, engine, out, figure=False)
+        wall, parent = time.perf_counter() - started, time.process_time() - cpu
+    assert run.complete, "the sweep did not finish"
+    return wall, parent, sum(r["cpu_time"] for r in run.rows.values())
+
+
+def best(fn, repeat: int):
+    return min((fn() for _ in range(repeat)), key=lambda timing: timing[0])
+
+
+def load() -> str:
+    return "load average %.1f" % os.getloadavg()[0]
+
+
+def local_scaling(repeat: int) -> dict:
+    sweep = build_sweep(INSERTION, list(cl.INSERTION_VARY[False]))
+    out = {}
+    for workers in (1, 2):
+        with open_executor(workers) as engine:
+            startup = warm_up(engine)
+            wall, _, work = best(lambda: timed_sweep(sweep, engine), repeat)
+        out[workers] = len(sweep) / wall
+        busy = work / (workers * wall)
+        print(f"  {workers} local worker{'s' if workers > 1 else ' '}: {len(sweep) / wall:6.1f} runs/s "
+              f"({len(sweep)} runs in {wall:.2f} s, workers busy {100 * busy:.0f} % of the time; "
+              f"pool start-up {startup:.2f} s; {load()})")
+    ratio = out[2] / out[1]
+    print(f"  2 workers / 1 worker: {ratio:.2f}x  (target >= 1.8x)")
+    return {"runs_per_s": out, "ratio": ratio}
+
+
+def dask_against_local(repeat: int, runs: int) -> dict:
+    import logging
+
+    import distributed
+
+    sweep = build_sweep(CONTOUR, [f"speed=5.5mm/s..6.5mm/s:{runs}"])
+    with open_executor(2) as engine:
+        warm_up(engine)
+        local, _, work = best(lambda: timed_sweep(sweep, engine), repeat)
+    started = time.perf_counter()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        with open_executor(scheduler=cluster.scheduler_address) as engine:
+            startup = time.perf_counter() - started + warm_up(engine)
+            dask, _, _ = best(lambda: timed_sweep(sweep, engine), repeat)
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the shutdown's chatter
+    per_run = work / len(sweep)
+    print(f"  runs of {per_run:.2f} s CPU each: local processes {len(sweep) / local:.2f} runs/s, "
+          f"Dask LocalCluster {len(sweep) / dask:.2f} runs/s (cluster start-up {startup:.1f} s; {load()})")
+    print(f"  Dask / local wall time: {dask / local:.3f}  (target within 10 %)")
+    return {"local": local, "dask": dask, "ratio": dask / local, "run_s": per_run}
+
+
+def five_hundred(repeat: int) -> dict:
+    sweep = build_sweep(INSERTION, ["tilt=-5deg..5deg:10", "offset=0mm..2mm:5", "friction=0.05..0.3:10"])
+    n = len(sweep)
+    assert n == 500
+    walls, startup, parent, work = {}, 0.0, 0.0, 0.0
+    for workers in (1, 2):
+        started = time.perf_counter()
+        with open_executor(workers) as engine:
+            startup = max(startup, time.perf_counter() - started + warm_up(engine))
+            walls[workers], p, w = best(lambda: timed_sweep(sweep, engine), repeat)
+            parent, work = max(parent, p), (w if workers == 1 else work)
+        print(f"  500 runs on {workers} local worker{'s' if workers > 1 else ' '}: {walls[workers]:6.1f} s "
+              f"(+ pool start-up; {load()})")
+    t, c = work / n, parent / n  # a run's CPU in a worker; the parent's CPU per run
+    print(f"  model T(n) = T0 + N * max(t / n, c) + t: a run t = {1000 * t:.1f} ms CPU, the parent "
+          f"c = {1000 * c:.2f} ms per run (dispatch, row, CSV), T0 = {startup:.1f} s pool start-up")
+    for workers in (1, 2, 4, 8, 16, 32, 64, 128):
+        model = startup + n * max(t / workers, c) + t
+        measured = f"  (measured {walls[workers] + startup:.1f} s)" if workers in walls else ""
+        print(f"    {workers:3d} workers: {model:6.1f} s{measured}")
+    print(f"  the parent keeps up with about {t / c:.0f} workers; past that a sweep of runs this short "
+          f"is bound by its {1000 * c:.2f} ms per run (longer runs scale further)")
+    return {"walls": walls, "t": t, "c": c, "t0": startup}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeat", type=int, default=2, help="best of this many timings (default 2)")
+    parser.add_argument("--skip-dask", action="store_true", help="leave out the Dask comparison")
+    parser.add_argument("--quick", action="store_true", help="fewer 1 s runs, no 500-run sweep")
+    args = parser.parse_args(argv)
+    print("1. insertion map, runs per second by local workers")
+    local_scaling(args.repeat)
+    if not args.skip_dask:
+        print("2. runs of about 1 s: Dask LocalCluster beside local processes")
+        dask_against_local(args.repeat, 6 if args.quick else 16)
+    if not args.quick:
+        print("3. a 500-run sweep by number of workers")
+        five_hundred(1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
