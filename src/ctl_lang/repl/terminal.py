@@ -17,8 +17,12 @@ import os
 from pathlib import Path
 from typing import TextIO
 
+from ..runtime.supervise import termination_signal
 from .input import needs_more
 from .session import COMMANDS, Session
+
+#: Exit code of a session ended by SIGTERM or SIGHUP (the safe-stop code of every command).
+EXIT_TERMINATED = 3
 
 __all__ = ["history_path", "run_scripted", "run_terminal", "PROMPT", "CONTINUATION"]
 
@@ -53,13 +57,20 @@ def run_scripted(session: Session, stream: TextIO, *, strict: bool = False,
         return session.submit(text)
 
     for raw in stream:
+        if termination_signal():
+            return EXIT_TERMINATED
         line = raw.rstrip("\n").rstrip("\r")
         if not buffer and not line.strip():
             continue
         buffer.append(line)
         if needs_more("\n".join(buffer)):
             continue
-        ok = send()
+        try:
+            ok = send()
+        except KeyboardInterrupt:  # SIGTERM, SIGHUP or Ctrl-C outside a run (checking, compiling)
+            ok = False
+        if termination_signal():
+            return EXIT_TERMINATED
         if session.quit:
             return 0
         if strict and not ok:
@@ -129,6 +140,9 @@ def run_terminal(session: Session) -> int:
             event.app.exit(exception=EOFError)
 
     def names(kind: str):
+        if kind == "direction":  # the directions of the session's world, for completion
+            space = getattr(getattr(session, "backend", None), "space", "planar")
+            return ("x", "y", "az") if space == "planar" else ("x", "y", "z", "ax", "ay", "az")
         return [k[1] for k in session.defs() if k[0] == kind]
 
     completer = CtlCompleter(names, engine.world_names, [c.name for c in COMMANDS])
@@ -145,6 +159,8 @@ def run_terminal(session: Session) -> int:
         try:
             text = prompt.prompt(PROMPT)
         except KeyboardInterrupt:
+            if termination_signal():
+                return EXIT_TERMINATED
             continue  # Ctrl-C at the prompt: the entry is dropped, a fresh prompt follows
         except EOFError:
             break
@@ -154,6 +170,8 @@ def run_terminal(session: Session) -> int:
             session.submit(text)
         except KeyboardInterrupt:  # Ctrl-C outside the executor (checking, compiling)
             session.out("interrupted")
+        if termination_signal():  # SIGTERM / SIGHUP: the run (if any) stopped safely; now end
+            return EXIT_TERMINATED
     return 0
 
 

@@ -47,7 +47,8 @@ import time
 from typing import Optional
 
 __all__ = ["Fault", "BackendHang", "Limits", "Watchdog", "CtrlC", "nonfinite_fields",
-           "default_watchdog", "STOP_SIGNALS", "install_stop_signals", "signal_label"]
+           "default_watchdog", "STOP_SIGNALS", "install_stop_signals", "signal_label",
+           "termination_signal"]
 
 #: The signals that stop a run safely: Ctrl-C, a polite kill, a hang-up of the terminal.
 STOP_SIGNALS: tuple[int, ...] = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
@@ -64,7 +65,22 @@ def signal_label(signum: Optional[int]) -> str:
         return f"signal {signum}"
 
 
+_termination: list[int] = []  # SIGTERM or SIGHUP received (the process is asked to end)
+
+
+def termination_signal() -> Optional[int]:
+    """The SIGTERM or SIGHUP received by this process, if any: after the safe stop, a command
+    that would otherwise go on (the REPL) ends with exit 3. A Ctrl-C is not one."""
+    return _termination[0] if _termination else None
+
+
+def _note(signum: int) -> None:
+    if signum != signal.SIGINT and not _termination:
+        _termination.append(signum)
+
+
 def _raise_interrupt(signum, frame) -> None:
+    _note(signum)
     raise KeyboardInterrupt(signal_label(signum))
 
 
@@ -250,6 +266,7 @@ class CtrlC:
         return f"interrupted ({signal_label(self.signum)})"
 
     def _on_sigint(self, signum, frame) -> None:
+        _note(signum)
         if self.requested:
             raise KeyboardInterrupt(signal_label(signum))  # a second one: the loop did not get to the first
         self.requested = True
