@@ -278,6 +278,21 @@ def test_contour3d_follows_the_edge_and_presses_the_table():
     assert outline[0] == [0.0, 7.5, 0.0] and len(outline) > 500
 
 
+def test_contour3d_concave_arc_is_smooth():
+    """The concave arc (boxes tangent every 0.5 degree) at 20 mm/s: no lost touch, no chatter."""
+    from ctl_lang.backends.worlds import contour
+    edge = contour(gap=5.0)
+    concave = next(p for p in edge.pieces if p.kind == "arc" and p.sweep < 0)
+    backend = make("contour3d", rate=100.0)
+    record = []
+    follow(backend, 20.0, 3600, record=record)  # 36 s: past the concave arc
+    on_arc = [s for s in record if concave.s0 + 20.0 < edge.nearest((s.pose.x, s.pose.y))[0]
+              < concave.s0 + concave.length - 5.0]
+    assert len(on_arc) > 800
+    fxy = np.array([math.hypot(s.wrench.fx, s.wrench.fy) for s in on_arc])
+    assert fxy.min() > 9.5 and np.ptp(fxy) < 0.3 and fxy.std() < 0.05
+
+
 # ---- insertion3d -----------------------------------------------------------------------------
 
 def insert(backend, speed=10.0, ticks=700):

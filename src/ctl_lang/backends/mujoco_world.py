@@ -451,8 +451,12 @@ class MujocoBackend:
             driver.control(model, data)
             mujoco.mj_step(model, data, self._n)
         self._tick += 1
+        # mj_step leaves the kinematics of the state before its last integration: bring the
+        # poses, joint axes and velocities the readings use up to date (not the dynamics)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_comVel(model, data)
         fault = driver.check(model, data)
-        mujoco.mj_forward(model, data)
         self._state = self._measure()
         if fault is not None:
             raise BackendFault(*fault)
