@@ -37,6 +37,9 @@ def register(subparsers) -> None:
 
 def _run(args) -> int:
     from ..repl import main
+    from ..runtime.supervise import install_stop_signals
+
+    install_stop_signals()  # SIGTERM / SIGHUP: a running move stops safely, then the session ends (exit 3)
     return main(args.file, world=args.world, seed=args.seed, backend=args.backend,
                 json_lines=args.json, strict=args.strict, echo=args.echo,
                 max_time=args.max_time)

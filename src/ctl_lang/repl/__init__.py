@@ -29,9 +29,8 @@ def main(file: str | None = None, *, world: str | None = None, seed: int = 0,
          echo: bool = False, max_time: float | None = None, interactive: bool | None = None, stdin=None, stdout=None,
          stderr=None) -> int:
     """Run a REPL session; the exit code (0 at the end of input, 2 with ``strict`` on an error,
-    3 when SIGTERM or SIGHUP ended it: a run in progress stops safely first, as with Ctrl-C)."""
-    from ..runtime.supervise import install_stop_signals
-    install_stop_signals()
+    3 when SIGTERM or SIGHUP ended it: a run in progress stops safely first, as with Ctrl-C —
+    the ``ctl repl`` command installs those signals' handlers, see commands/repl.py)."""
     stdin = stdin or sys.stdin
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
