@@ -11,7 +11,7 @@ from typing import Optional
 from ..syntax import ast
 
 __all__ = ["execution_text", "execution_json", "fired_until", "definition_text", "pose_text",
-           "state_text", "plan_text", "plan_warnings", "help_text"]
+           "state_text", "plan_text", "plan_warnings", "help_text", "outcome_phrase"]
 
 
 def _num(value, width: int = 8, digits: int = 2) -> str:
@@ -182,14 +182,38 @@ def definition_text(node, redefined: bool) -> str:
     return f"{type(node).__name__} {verb}"
 
 
+def outcome_phrase(result) -> str:
+    """What an execution did, in its own terms: a single move's outcome, the `until` line that
+    fired and when (``next after 0.72 s: y force > 9 N for 0.2 s``), or a run's moves."""
+    moves = list(getattr(result, "moves", []) or [])
+    if result.outcome == "stopped" or not moves:
+        return f"{result.outcome}: {result.message}"
+    last = moves[-1]
+    said = f' "{last.message}"' if last.outcome == "fail" and last.message else ""
+    fired = f": {last.fired_text}" if last.fired_text else ""
+    if len(moves) == 1:
+        return f"{last.outcome}{said} after {last.t_end - last.t_start:.2f} s{fired}"
+    return (f"{len(moves)} moves, the last {last.outcome}{said} at t = {last.t_end:.2f} s{fired}")
+
+
 def state_text(session, state) -> str:
-    """``:state``: where the tool is, how fast, what it feels; what is defined."""
+    """``:state``: where the tool is, how fast, what it feels; what is defined.
+
+    The pose is read now; when the robot has moved on since the last move's final reading (the
+    command of that move's last tick is carried out over one more period), that reading is
+    shown too, as the move summary printed it, so the two are not mistaken for a disagreement.
+    """
     defs = session.defs()
     world = defs[("world",)].text.strip()
     lines = [f"{world}" + (f"    t = {state.t:.2f} s" if state else "")]
     if state is not None:
         p, tw, w = state.pose, state.twist, state.wrench
         lines.append(f"  tool pose    {pose_text(p)}")
+        final = _last_final(session)
+        if final is not None and abs(final[0] - state.t) > 1e-9:
+            t_end, f = final
+            lines.append(f"               (at the end of the last move, t = {t_end:.2f} s: x {_f(f['x'])} mm, "
+                         f"y {_f(f['y'])} mm, az {_f(math.degrees(f['az']))}°)")
         lines.append(f"  tool twist   vx {_f(tw.vx)} mm/s, vy {_f(tw.vy)} mm/s, wz {_f(tw.wz, 4)} rad/s")
         lines.append(f"  wrench       fx {_f(w.fx)} N, fy {_f(w.fy)} N, mz {_f(w.mz)} N*mm  (world axes)")
     else:
@@ -204,6 +228,19 @@ def state_text(session, state) -> str:
         if names:
             lines.append(f"  {kind + 's':<12} {', '.join(names)}")
     return "\n".join(lines)
+
+
+def _last_final(session):
+    """(t_end, final) of the session's last executed move since the start state, or None."""
+    last = getattr(session, "last", None)
+    result = getattr(last, "result", None)
+    moves = getattr(result, "moves", None) if result is not None else None
+    if not moves or not session.episode():
+        return None
+    m = moves[-1]
+    if any(m.final.get(k) is None for k in ("x", "y", "az")):
+        return None
+    return m.t_end, m.final
 
 
 def plan_warnings(plan) -> list:

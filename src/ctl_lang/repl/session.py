@@ -564,8 +564,8 @@ class Session:
             rec = self.last
             head = " ".join(rec.entry.text.split("\n")[0].split())
             engine.write_plot(result, path, rec.plan, base_dir=self._base_dir(),
-                              title=f"ctl repl [{rec.entry.number}] {head}  —  {result.outcome}: "
-                                    f"{result.message}",
+                              title=f"ctl repl [{rec.entry.number}] {head}  —  "
+                                    f"{report.outcome_phrase(result)}",
                               lines=lambda line: report._where(rec.combined, line)[1])
         except (ImportError, OSError, ValueError) as exc:  # no matplotlib, a full disk, a bad format
             self._error(render([Diagnostic(f"cannot draw: {exc}", file=":plot")]))
