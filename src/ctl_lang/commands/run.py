@@ -5,8 +5,10 @@
 Parse → check → lower → backend by name (entry-point group ``ctl_lang.backends``, default
 ``pymunk``) → execute. Prints a table per move (which `until` line fired, when, final force and
 pose) or, with ``--json``, the summary of DESIGN.md §7. Every run writes a trace: ``--trace``,
-or ``<program stem>.trace.csv`` in the current folder. Exit codes: 0 done, 1 fail, 2 program
-error, 3 safe stop.
+or ``<program stem>.trace.csv`` in the current folder; a ``--trace`` ending in ``.mcap`` is written
+as MCAP (:mod:`ctl_lang.runtime.mcap_trace`) when the run ends. ``--backend module:factory``
+finds ``module`` in the program's folder first. Exit codes: 0 done, 1 fail, 2 program error,
+3 safe stop.
 
 Every option is validated before anything runs (a bad value is exit 2, never a crash halfway):
 the trace and plot paths (:func:`~ctl_lang.commands.common.output_path`), ``--seed`` (0 to
@@ -68,7 +70,8 @@ def register(subparsers) -> None:
     p.add_argument("-p", dest="params", action="append", metavar="NAME=VALUE",
                    help="override a param or task argument, e.g. -p 'speed=20 mm/s' (repeatable)")
     p.add_argument("--trace", metavar="OUT.csv",
-                   help="where to write the trace (default: <program>.trace.csv here)")
+                   help="where to write the trace (default: <program>.trace.csv here); a name "
+                        "ending in .mcap writes MCAP (Foxglove, PlotJuggler) instead of CSV")
     p.add_argument("--plot", metavar="OUT.png", help="also draw forces, velocities and the tool path")
     p.add_argument("--json", action="store_true", help="print the run summary as JSON")
     p.add_argument("--seed", type=_seed, default=0,
