@@ -351,3 +351,38 @@ def test_ctl_check_does_not_load_the_sweep_engine():
     done = subprocess.run([sys.executable, "-c", code, str(INSERTION)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "loaded:"
+
+
+def test_every_kind_of_map_is_drawn(tmp_path):
+    """One varied parameter: a line; only noise repeats: counts; a sample: a histogram."""
+    from ctl_lang.sweep.figure import draw_map
+
+    causes = ["", "jammed", "", "timeout", "", "force limit"]
+
+    def rows_for(sweep):
+        out = []
+        for job in sweep.jobs():
+            cause = causes[job.index % len(causes)]
+            out.append({"run": job.index, **dict(job.values), "outcome": "fail" if cause else "done",
+                        "cause": cause})
+        return out
+
+    for name, sweep in {
+        "line": build_sweep(str(INSERTION), ["tilt=-3deg..3deg:7", "robot.noise=1N"], seeds=2),
+        "counts": build_sweep(str(INSERTION), [], seeds=6),
+        "samples": build_sweep(str(INSERTION), ["offset=0mm,1mm"], ["friction=normal(0.2,0.05)",
+                                                                    "tilt=uniform(-2deg,2deg)"], runs=20),
+    }.items():
+        path = tmp_path / f"{name}.png"
+        draw_map(sweep, rows_for(sweep), path)
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 15_000, name
+
+
+def test_json_summary_on_the_command_line(tmp_path):
+    done = ctl("sweep", INSERTION, "--vary", "tilt=0deg,6deg", "--workers", "1", "--json", "--out", tmp_path)
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    assert data["runs"] == 2 and data["summary"]["runs"] == 2
+    assert data["summary"]["outcomes"] == {"done": 1, "fail": 1}
+    assert data["summary"]["causes"] == {"jammed": 1}
+    assert data["interrupted"] is False and data["files"]["csv"].endswith("sweep.csv")

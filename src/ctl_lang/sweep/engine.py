@@ -128,11 +128,16 @@ class Sweep:
         return out
 
     def describe(self) -> str:
-        """``tilt x offset (11 x 5), 3 seeds``: the shape of the sweep, for the summary."""
+        """``tilt x offset (11 x 5), with robot.noise = 2 N, 3 seeds``: the sweep, for the summary."""
         parts = []
-        if self.axes:
-            parts.append(" x ".join(a.target.name for a in self.axes) +
-                         " (" + " x ".join(str(len(a.values)) for a in self.axes) + ")")
+        varied = [a for a in self.axes if len(a.values) > 1]
+        fixed = [a for a in self.axes if len(a.values) == 1]
+        if varied:
+            parts.append(" x ".join(a.target.name for a in varied) +
+                         " (" + " x ".join(str(len(a.values)) for a in varied) + ")")
+        if fixed:
+            parts.append("with " + ", ".join(f"{a.target.name} = {a.values[0]:g}{' ' + a.unit if a.unit else ''}"
+                                             for a in fixed))
         if self.samples:
             parts.append(f"{self.draws} draws of " + ", ".join(s.target.name for s in self.samples))
         if self.seeds > 1:

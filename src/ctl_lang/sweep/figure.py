@@ -3,7 +3,7 @@
 
 * two (or more) grid parameters: a heat map of the success rate over the first two (over the
   runs of each cell: seeds, draws and any further grid parameters), each cell marked with the
-  cause that ended most of its failed runs;
+  cause that ended most of its failed runs (a parameter given one value is fixed, not an axis);
 * one grid parameter: the success rate along it, with the share of each fail cause;
 * sampled parameters: one histogram per parameter of the values drawn, stacked by outcome;
 * neither (only noise repeats): the count of each outcome.
@@ -51,18 +51,18 @@ def draw_map(sweep, rows: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     styles = _styles(rows)
-    panels = (1 if sweep.axes else 0) + len(sweep.samples) or 1
-    grid_wide = len(sweep.axes) >= 2
-    width = (6.8 if grid_wide else 5.6) * (1 if sweep.axes else 0) + 4.6 * len(sweep.samples) or 5.6
+    varied = [a for a in sweep.axes if len(a.values) > 1]  # one value: fixed, not an axis
+    panels = (1 if varied else 0) + len(sweep.samples) or 1
+    width = (6.8 if len(varied) >= 2 else 5.6) * (1 if varied else 0) + 4.6 * len(sweep.samples)
     fig, axes = plt.subplots(1, panels, figsize=(max(width, 5.6), 4.4), squeeze=False)
     axes = list(axes[0])
-    if len(sweep.axes) >= 2:
-        _heat_map(fig, axes.pop(0), sweep, rows, styles)
-    elif len(sweep.axes) == 1:
-        _line(axes.pop(0), sweep.axes[0], rows, styles)
+    if len(varied) >= 2:
+        _heat_map(fig, axes.pop(0), sweep, varied, rows, styles)
+    elif len(varied) == 1:
+        _line(axes.pop(0), varied[0], rows, styles)
     for spec in sweep.samples:
         _histogram(axes.pop(0), spec, rows, styles)
-    if not sweep.axes and not sweep.samples:
+    if not varied and not sweep.samples:
         _counts(axes.pop(0), rows, styles)
     done = sum(1 for r in rows if r["outcome"] == SUCCESS)
     low, high = wilson_interval(done, len(rows))
@@ -81,10 +81,10 @@ def _cells(rows, names):
     return cells
 
 
-def _heat_map(fig, ax, sweep, rows, styles) -> None:
+def _heat_map(fig, ax, sweep, varied, rows, styles) -> None:
     import numpy as np
 
-    ax_x, ax_y = sweep.axes[0], sweep.axes[1]
+    ax_x, ax_y = varied[0], varied[1]
     xs, ys = list(ax_x.values), list(ax_y.values)
     cells = _cells(rows, [ax_x.target.name, ax_y.target.name])
     rate = np.full((len(ys), len(xs)), np.nan)
@@ -110,7 +110,7 @@ def _heat_map(fig, ax, sweep, rows, styles) -> None:
     ax.set_ylabel(_label(ax_y))
     _ticks(ax.set_xticks, xs)
     _ticks(ax.set_yticks, ys)
-    over = [a.target.name for a in sweep.axes[2:] if len(a.values) > 1]
+    over = [a.target.name for a in varied[2:]]
     over += [s.target.name for s in sweep.samples]
     if sweep.seeds > 1:
         over.append(f"{sweep.seeds} noise seeds")
@@ -148,7 +148,9 @@ def _line(ax, axis, rows, styles) -> None:
     ax.set_ylim(-0.03, 1.03)
     ax.set_xlabel(_label(axis))
     ax.set_ylabel("share of runs")
-    ax.set_title(f"outcome along {axis.target.name}", fontsize=9)
+    per_point = max(len(cells[(x,)]) for x in present) if present else 0
+    ax.set_title(f"outcome along {axis.target.name}" + (f", {per_point} runs per value" if per_point > 1 else ""),
+                 fontsize=9)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
 
