@@ -382,3 +382,19 @@ def test_insertion3d_inserts_on_the_arm(tilt):
     result = execute(plan, MujocoBackend(), watchdog=0)
     assert result.outcome == "done", result.message
     assert result.moves[-1].final["z"] > 43.0
+
+
+def test_the_resolutions_kinematic_twin_has_the_worlds_jacobian():
+    # the resolution evaluates the flange Jacobian on a model of the arm alone; it must be the
+    # Jacobian of the arm in the world's model, wrist and tool hanging from it
+    bench = ArmBench()
+    m, d, driver = bench.model, bench.data, bench.driver
+    for _ in range(20):
+        bench.step_period(np.array([0.02, 0.01, -0.01, 0.1, 0.0, -0.2]))
+    mujoco.mj_forward(m, d)
+    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    mujoco.mj_jacBody(m, d, jacp, jacr, m.body("flange").id)
+    world = np.vstack([jacp[:, driver._ds], jacr[:, driver._ds]])
+    twin, p, R = driver._jacobian(np.array(driver.joints(d)))
+    assert np.abs(twin - world).max() < 1e-12
+    assert np.abs(p - d.xpos[m.body("flange").id]).max() < 1e-12

@@ -93,12 +93,14 @@ def _skew(w: np.ndarray) -> np.ndarray:
 
 
 def _expm_so3(w: np.ndarray) -> np.ndarray:
-    """Rotation by the vector ``w`` (axis·angle, rad): Rodrigues' formula."""
-    angle = float(np.linalg.norm(w))
+    """Rotation by the vector ``w`` (axis·angle, rad), through MuJoCo's quaternion helpers."""
+    angle = math.sqrt(float(w @ w))
     if angle < 1e-12:
         return np.eye(3) + _skew(w)
-    k = _skew(w / angle)
-    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+    quat, R = np.empty(4), np.empty(9)
+    mujoco.mju_axisAngle2Quat(quat, w / angle, angle)
+    mujoco.mju_quat2Mat(R, quat)
+    return R.reshape(3, 3)
 
 
 def _log_so3(R: np.ndarray) -> np.ndarray:
@@ -209,14 +211,12 @@ class Ur5eDriver:
         self._flange = model.body("flange").id
         self._base = model.body("ur5e_base").id
         self._model = model
-        self._kin = mujoco.MjData(model)
-        self._jacp = np.zeros((3, model.nv))
-        self._jacr = np.zeros((3, model.nv))
         self._jsub = np.zeros((3, model.nv))
         self._acc = np.zeros(model.nv)
         self._res = np.zeros(model.nv)
         self._speed_limit = np.array(JOINT_SPEED)
         self._eye = np.eye(6)
+        self._dx = np.zeros(6)
         self._views_of = None
         self._weights = np.array([1.0, 1.0, 1.0, ROTATION_LENGTH, ROTATION_LENGTH, ROTATION_LENGTH])
         self._gravity = np.array(model.opt.gravity, dtype=float)
@@ -255,33 +255,54 @@ class Ur5eDriver:
         self.departure = 0.0
         self.p_d = data.xpos[self._flange].copy()
         self.R_d = data.xmat[self._flange].reshape(3, 3).copy()
-        self._kin.qpos[:] = data.qpos
+        self._kinematic_twin(data)
         # the independent servo's gains: the mass matrix's diagonal at the start pose, wrist
         # and tool included (they move with the arm)
         full = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, full)
         self.inertia_nominal = full[self._dadr, self._dadr].copy()
         self.nearness = min(singularity_factors(self.q_d).values())
+        self._shoulder = self.shoulder_centre(data).tolist()  # the base does not move
 
     # ---- Fig. 8: resolution ------------------------------------------------------------------------
 
+    def _kinematic_twin(self, data) -> None:
+        """A MuJoCo model of the arm alone, mounted where the arm stands in the world: the
+        resolution evaluates the flange Jacobian at the joint *setpoint*, and doing that on the
+        world's model would recompute every workpiece geom (contour3d has 374) each period."""
+        p_WB = data.xpos[self._base]
+        q_WB = data.xquat[self._base]
+        bodies, _ = model_figures.arm_mjcf(tuple(p_WB), tuple(q_WB), actuators=False)
+        self._kin_model = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{bodies}</worldbody></mujoco>")
+        self._kin = mujoco.MjData(self._kin_model)
+        self._kin_flange = self._kin_model.body("flange").id
+        self._jacp = np.zeros((3, 6))
+        self._jacr = np.zeros((3, 6))
+        self._J = np.zeros((6, 6))
+
     def _jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """MuJoCo's flange Jacobian (6x6, [linear; angular], W axes) and flange pose at ``q``."""
-        kin, m = self._kin, self._model
-        kin.qpos[self._qadr] = q
+        m, kin, flange = self._kin_model, self._kin, self._kin_flange
+        kin.qpos[:] = q
         mujoco.mj_kinematics(m, kin)
         mujoco.mj_comPos(m, kin)
-        mujoco.mj_jacBody(m, kin, self._jacp, self._jacr, self._flange)
-        J = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
-        return J, kin.xpos[self._flange].copy(), kin.xmat[self._flange].reshape(3, 3).copy()
+        mujoco.mj_jacBody(m, kin, self._jacp, self._jacr, flange)
+        J = self._J
+        J[:3], J[3:] = self._jacp, self._jacr
+        return J, kin.xpos[flange].copy(), kin.xmat[flange].reshape(3, 3).copy()
 
     def command(self, twist, period) -> None:
         """The flange twist (6,: m/s then rad/s, W axes, at the flange origin) for the coming period."""
         v = np.asarray(twist, dtype=float)
         self.p_d = self.p_d + v[:3] * period
-        self.R_d = _expm_so3(v[3:] * period) @ self.R_d
+        w = v[3:]
+        if w.any():
+            self.R_d = _expm_so3(w * period) @ self.R_d
         J, p, R = self._jacobian(self.q_d)
-        dxw = np.concatenate([self.p_d - p, _log_so3(self.R_d @ R.T)]) * self._weights
+        dxw = self._dx
+        dxw[:3] = self.p_d - p
+        dxw[3:] = _log_so3(self.R_d @ R.T)
+        dxw *= self._weights
         Jw = J * self._weights[:, None]
         self.nearness = min(singularity_factors(self.q_d).values())
         if self.nearness >= DAMPING_MARGIN:  # far from singularities: the exact solution
@@ -331,26 +352,25 @@ class Ur5eDriver:
 
     def check(self, model, data) -> Optional[tuple[str, str]]:
         """The first supervision fault after a period as ``(kind, message)``, or None."""
-        q, qd = data.qpos[self._qs], data.qvel[self._ds]
-        angles = np.where(np.abs(self.q_d) >= np.abs(q), self.q_d, q)
-        if np.abs(angles).max() > JOINT_RANGE:
-            i = int(np.argmax(np.abs(angles)))
-            return ("joint limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(angles[i]):.1f}°, "
-                                   f"beyond its ±{math.degrees(JOINT_RANGE):.0f}° range")
-        speeds = np.maximum(np.abs(self.asked_speed), np.abs(qd))
-        over = speeds / self._speed_limit
-        if over.max() > 1.0:
-            i = int(np.argmax(over))
-            return ("joint speed limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(speeds[i]):.0f}°/s, "
-                                         f"over its {math.degrees(JOINT_SPEED[i]):.0f}°/s")
+        # six numbers each: plain floats are cheaper than numpy here (this runs every period)
+        q, qd = data.qpos[self._qs].tolist(), data.qvel[self._ds].tolist()
+        for i, (asked, measured) in enumerate(zip(self.q_d.tolist(), q)):
+            angle = asked if abs(asked) >= abs(measured) else measured
+            if abs(angle) > JOINT_RANGE:
+                return ("joint limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(angle):.1f}°, "
+                                       f"beyond its ±{math.degrees(JOINT_RANGE):.0f}° range")
+        for i, (asked, measured) in enumerate(zip(self.asked_speed.tolist(), qd)):
+            speed = max(abs(asked), abs(measured))
+            if speed > JOINT_SPEED[i]:
+                return ("joint speed limit", f"joint q{i + 1} ({JOINT_TITLES[i]}) at {math.degrees(speed):.0f}°/s, "
+                                             f"over its {math.degrees(JOINT_SPEED[i]):.0f}°/s")
         if self.nearness < SINGULAR_FLOOR or self.departure > DEPARTURE_TOLERANCE:
             return ("singularity", self._singular_message())
         touching = self._collision(model, data)
         if touching:
             return ("collision", touching)
-        shoulder = self.shoulder_centre(data)
-        for what, point in (("flange", data.xpos[self._flange]), ("flange setpoint", self.p_d)):
-            distance = float(np.linalg.norm(point - shoulder))
+        for what, point in (("flange", data.xpos[self._flange].tolist()), ("flange setpoint", self.p_d.tolist())):
+            distance = math.dist(point, self._shoulder)
             if distance > REACH:
                 return ("reach", f"the {what} is {distance * 1e3:.0f} mm from the shoulder (q2), "
                                  f"beyond the arm's {REACH * 1e3:.0f} mm reach")
