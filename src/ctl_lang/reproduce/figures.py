@@ -298,7 +298,7 @@ def _loops(runs, folder: Path, quick: bool):
     mag.set_ylim(-40, 40)
     mag.set_title(r"Open loop $L(e^{j\omega T})$ of the designed loops at 50 Hz (dots: gain "
                   "crossover, squares: −180°)", fontsize=9, loc="left")
-    mag.legend(fontsize=7, loc="upper right")
+    mag.legend(fontsize=6.8, loc="lower left", framealpha=0.9)
     phase.axhline(-180.0, color="0.4", lw=0.8)
     phase.set_ylabel("phase (deg)")
     phase.set_xlabel("ω (rad/s), up to the Nyquist frequency π/T")
