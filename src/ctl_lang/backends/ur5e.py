@@ -31,8 +31,11 @@ does after the external loops:
 
    Both servos feed the contact forces acting on the arm's joints forward (MuJoCo's
    ``qfrc_constraint`` of the last step): part II's assumption 1 (§4), "the influence of contact
-   forces on the position loops is negligible or compensated for". Without it a 10 N contact
-   would push a position loop of 11 rad/s on a few kilograms of arm back by centimetres. Gravity
+   forces on the position loops is negligible or compensated for". Without it the arm gives way:
+   on the bench (:class:`ArmBench`), a flange setpoint pushed 3.2 mm into a held tool (10 N on
+   the wrist) leaves the flange 2.8 mm short and the wrist reading 1.6 N; with it, 0.001 mm and
+   9.7 N. (The mass matrix and bias forces are those MuJoCo computed for the last physics step,
+   1 ms old.) Gravity
    (arm, wrist and tool) is in ``bias`` / ``g``, so a resting arm holds its pose exactly and a
    resting tool reads only what the wrist itself sees.
 3. **supervision** (:meth:`Ur5eDriver.check`, after each period): joint range (±360°), joint

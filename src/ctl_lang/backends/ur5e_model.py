@@ -8,8 +8,8 @@ the UR5e data sheet):
   i-1 about its z axis, ``T_{i-1,i} = Rz(q_i) · Tz(d_i) · Tx(a_i) · Rx(alpha_i)``; frame 6 is the
   tool flange (its face, z out of the flange);
 - link masses ``MASS`` (kg) and centres of mass ``COM`` (m, each in its own DH frame);
-- joint range ±360° on every joint; joint speed 180°/s on every joint (the e-Series data sheet
-  says "all joints ±180°/s"; the CB3 UR5 had faster wrists, the UR5e does not);
+- joint range ±360° on every joint; joint speed 180°/s on every joint (the UR5e data sheet
+  gives ±180°/s for all joints; wrists at 360°/s are a UR3 figure);
 - reach 850 mm.
 
 Inertias are simple: the upper arm and forearm are solid rods along their DH x axis, the other
