@@ -398,3 +398,17 @@ def test_the_resolutions_kinematic_twin_has_the_worlds_jacobian():
     twin, p, R = driver._jacobian(np.array(driver.joints(d)))
     assert np.abs(twin - world).max() < 1e-12
     assert np.abs(p - d.xpos[m.body("flange").id]).max() < 1e-12
+
+
+@pytest.mark.parametrize("servo", ["computed_torque", "independent"])
+def test_a_contact_does_not_push_the_arm_back(servo):
+    # the flange setpoint pushed 3.2 mm into a tool the world holds: the wrist (0.32 mm/N) must
+    # read 10 N, the arm not giving way (the contact forces on its joints are fed forward)
+    bench = ArmBench(servo=servo, held=True)
+    tare = bench.wrench()
+    _, R = bench.flange()
+    for k in range(100):
+        bench.step_period(np.r_[R[:, 1] * 0.032, 0, 0, 0] if k < 10 else None)
+    p, _ = bench.flange()
+    assert np.linalg.norm(p - bench.driver.p_d) < 1e-5
+    assert (bench.wrench() - tare)[1] == pytest.approx(10.0, rel=0.04)
