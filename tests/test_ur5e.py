@@ -412,3 +412,11 @@ def test_a_contact_does_not_push_the_arm_back(servo):
     p, _ = bench.flange()
     assert np.linalg.norm(p - bench.driver.p_d) < 1e-5
     assert (bench.wrench() - tare)[1] == pytest.approx(10.0, rel=0.04)
+
+
+def test_rotation_vector_round_trip():
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        w = rng.normal(size=3)
+        w *= rng.uniform(0.0, 3.1) / np.linalg.norm(w)
+        assert np.abs(ur5e._log_so3(ur5e._expm_so3(w)) - w).max() < 1e-9

@@ -107,17 +107,11 @@ def _expm_so3(w: np.ndarray) -> np.ndarray:
 
 
 def _log_so3(R: np.ndarray) -> np.ndarray:
-    """The rotation vector (axis·angle) of ``R``; small-angle safe."""
-    cos = max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0))
-    angle = math.acos(cos)
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-9:
-        return v / 2.0
-    if angle > math.pi - 1e-6:  # near a half turn: the axis from the symmetric part
-        axis = np.sqrt(np.maximum((np.diag(R) + 1.0) / 2.0, 0.0))
-        axis *= np.sign(v) + (v == 0)
-        return axis * angle
-    return v * (angle / (2.0 * math.sin(angle)))
+    """The rotation vector (axis·angle, |angle| <= pi) of ``R``, through MuJoCo's quaternions."""
+    quat, w = np.empty(4), np.empty(3)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(R, dtype=float).reshape(9))
+    mujoco.mju_quat2Vel(w, quat, 1.0)
+    return w
 
 
 def _quat_from_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
