@@ -91,24 +91,27 @@ def press_wall(seconds: float = 60.0) -> tuple[float, float]:
     return time.perf_counter() - t0, b.read().t
 
 
-def period_split(world: str = "contour3d", periods: int = 2000) -> tuple[float, float]:
-    """Microseconds per period: the whole step, and the MuJoCo steps alone (same model, same n)."""
+def period_split(world: str = "contour3d", periods: int = 400, repeats: int = 5) -> tuple[float, float]:
+    """Microseconds per period: the whole step, and MuJoCo's steps alone (same model, same n);
+    the best of ``repeats`` runs each, since other jobs share the machine."""
     b = backend(world)
     for _ in range(200):
         st = b.read()
         b.command(Twist6(0.0, GAIN * (10.0 - st.wrench.fy), GAIN * (5.0 - st.wrench.fz)))
         b.step()
     twist = Twist6(0.0, 0.0, 0.0)
-    t0 = time.perf_counter()
-    for _ in range(periods):
-        b.command(twist)
-        b.step()
-    whole = (time.perf_counter() - t0) / periods
-    t0 = time.perf_counter()
-    for _ in range(periods):
-        mujoco.mj_step(b.model, b.data, b.substeps)
-    bare = (time.perf_counter() - t0) / periods
-    return whole * 1e6, bare * 1e6
+    whole, bare = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(periods):
+            b.command(twist)
+            b.step()
+        whole.append((time.perf_counter() - t0) / periods)
+        t0 = time.perf_counter()
+        for _ in range(periods):
+            mujoco.mj_step(b.model, b.data, b.substeps)
+        bare.append((time.perf_counter() - t0) / periods)
+    return min(whole) * 1e6, min(bare) * 1e6
 
 
 def main() -> None:
@@ -125,9 +128,11 @@ def main() -> None:
         print("\n".join(piece_table(run)))
     wall, sim = press_wall()
     print(f"wall3d 5 N press: {sim:.0f} s simulated in {wall:.2f} s: {sim / wall:.0f}x real time")
-    whole, bare = period_split()
-    print(f"one 100 Hz period of contour3d: {whole:.0f} us, of which MuJoCo's 10 steps {bare:.0f} us "
-          f"({bare / whole * 100:.0f} %)")
+    for world in ("contour3d", "wall3d"):
+        whole, bare = period_split(world)
+        print(f"one 100 Hz period of {world} (best of 5): {whole:.0f} us, of which MuJoCo's 10 steps "
+              f"{bare:.0f} us ({bare / whole * 100:.0f} %): {1e4 / whole:.0f}x real time for the backend alone, "
+              f"{1e4 / bare:.0f}x for MuJoCo's steps")
 
 
 if __name__ == "__main__":

@@ -237,10 +237,14 @@ def _mul9t(A: list[float], B: list[float]) -> list[float]:
             a6 * b0 + a7 * b1 + a8 * b2, a6 * b3 + a7 * b4 + a8 * b5, a6 * b6 + a7 * b7 + a8 * b8]
 
 
-def _quat9(R: list[float]) -> list[float]:
-    out = np.empty(4)
-    mujoco.mju_mat2Quat(out, np.asarray(R, dtype=float))
-    return out.tolist()
+def _quat9(R: list[float], cache: list) -> list[float]:
+    """The unit quaternion (w, x, y, z) of a row-major rotation; ``cache`` ([matrix, quaternion])
+    remembers the last one, since most periods do not turn the flange."""
+    if R != cache[0]:
+        out = np.empty(4)
+        mujoco.mju_mat2Quat(out, np.asarray(R, dtype=float))
+        cache[0], cache[1] = list(R), out.tolist()
+    return cache[1]
 
 
 class PointDriver:
@@ -293,6 +297,8 @@ class PointDriver:
         self.w = [0.0, 0.0, 0.0]
         self.p_d, self.R_d = list(self.p), list(self.R)
         self._anchor = (self.p, self.v, self.R, self.w)
+        self._quat_R: list = [None, None]
+        self._quat_Rd: list = [None, None]
         self.control(model, data)
 
     def _coefficients(self, period: float) -> tuple[float, float, float, float]:
@@ -330,13 +336,13 @@ class PointDriver:
         self._anchor = None
         a, d = self._qpos, self._qvel
         data.qpos[a:a + 3] = p
-        data.qpos[a + 3:a + 7] = _quat9(R)
+        data.qpos[a + 3:a + 7] = _quat9(R, self._quat_R)
         data.qvel[d:d + 3] = v
         # the ball joint's velocity is in the flange's own axes: R^T w
         data.qvel[d + 3:d + 6] = [R[0] * w[0] + R[3] * w[1] + R[6] * w[2], R[1] * w[0] + R[4] * w[1] + R[7] * w[2],
                                   R[2] * w[0] + R[5] * w[1] + R[8] * w[2]]
         model.qpos_spring[a:a + 3] = self.p_d
-        model.qpos_spring[a + 3:a + 7] = _quat9(self.R_d)
+        model.qpos_spring[a + 3:a + 7] = _quat9(self.R_d, self._quat_Rd)
 
     def check(self, model, data) -> Optional[tuple[str, str]]:
         return None
@@ -391,6 +397,7 @@ class MujocoBackend:
         self._configure(robot, opts)
         self.scene = build_scene(options.world, options.base_dir)
         self.driver = load_driver(robot)
+        self._per_step = bool(getattr(self.driver, "per_step", True))
         xml = self._mjcf(self.scene, self.driver, opts)
         try:
             self.model = mujoco.MjModel.from_xml_string(xml)
@@ -413,6 +420,7 @@ class MujocoBackend:
         self._angles = (0.0, 0.0, 0.0)
         self._flange_angles = (0.0, 0.0, 0.0)
         self._cmd_angles = (0.0, 0.0, 0.0)
+        self._cmd_angles_of = None
         self._state = self._measure()
 
     def read(self) -> State6:
@@ -423,10 +431,13 @@ class MujocoBackend:
 
     def command(self, twist: Twist6) -> None:
         """The tool-tip twist (world axes; mm/s and rad/s) to hold over the coming period."""
-        values = tuple(float(v) for v in twist)
-        if len(values) != 6 or not all(math.isfinite(v) for v in values):
-            raise BackendError(f"non-finite or malformed commanded twist {tuple(twist)}; the robot was not moved")
-        self._twist = (values[0] * MM, values[1] * MM, values[2] * MM, values[3], values[4], values[5])
+        try:
+            vx, vy, vz, wx, wy, wz = (float(v) for v in twist)
+        except (TypeError, ValueError):
+            raise BackendError(f"malformed commanded twist {twist!r}: six numbers expected") from None
+        if not math.isfinite(vx + vy + vz + wx + wy + wz):  # a nan or an inf anywhere
+            raise BackendError(f"non-finite commanded twist {tuple(twist)}; the robot was not moved")
+        self._twist = (vx * MM, vy * MM, vz * MM, wx, wy, wz)
 
     def step(self) -> None:
         """One control period: setpoint, flange driver, physics substeps, supervision, sensor."""
@@ -440,9 +451,12 @@ class MujocoBackend:
             self._R_d = _mul9(_exp9(T * wx, T * wy, T * wz), self._R_d)
         # the flange twist that carries the flange setpoint exactly to X_WEd·X_EF
         last, self._flange_d = self._flange_d, self._flange_setpoint()
-        driver.command(np.array([(self._flange_d[i] - last[i]) / T for i in range(3)] + [wx, wy, wz]), T)
-        self._place_table()
-        if getattr(driver, "per_step", True):
+        new = self._flange_d
+        driver.command(np.array(((new[0] - last[0]) / T, (new[1] - last[1]) / T, (new[2] - last[2]) / T,
+                                 wx, wy, wz)), T)
+        if self._table_q is not None:
+            self._place_table()
+        if self._per_step:
             control, step = driver.control, mujoco.mj_step
             for _ in range(self._n):
                 control(model, data)
@@ -674,19 +688,22 @@ class MujocoBackend:
 
     # ---- measurement ---------------------------------------------------------------------------
 
-    def wrist_wrench(self) -> tuple[float, ...]:
+    def wrist_wrench(self, F: Optional[list] = None, E: Optional[list] = None) -> tuple[float, ...]:
         """The wrist's spring-damper wrench on the tool, at the tip, world axes (N, N*m), no noise.
 
-        The joints' generalized forces are the force and the moment at C in flange axes; turned
-        into world axes, the moment carried from C to the tip: ``M_tip = M_C + p_EC × F``.
+        The slides' generalized forces are the force in flange axes, the hinges' the moment about
+        C along each hinge's axis; the moment is carried from C to the tip,
+        ``M_tip = M_C + p_EC × F``. ``F``, ``E``: the flange's and the tool's row-major rotations
+        when the caller has them.
         """
         data = self.data
         q = data.qpos[self._wq:self._wq + 6].tolist()
         qd = data.qvel[self._wv:self._wv + 6].tolist()
         k, d = self._k_list, self._d_list
         t = [-k[i] * q[i] - d[i] * qd[i] for i in range(6)]
-        F = data.xmat[self._flange].tolist()
-        E = data.xmat[self._tool].tolist()
+        if F is None:
+            F = data.xmat[self._flange].tolist()
+            E = data.xmat[self._tool].tolist()
         # the slides come first: their axes are the flange's, so F_W = R_WF·tau_slides
         fx = F[0] * t[0] + F[1] * t[1] + F[2] * t[2]
         fy = F[3] * t[0] + F[4] * t[1] + F[5] * t[2]
@@ -707,13 +724,14 @@ class MujocoBackend:
 
     def _measure(self) -> State6:
         model, data = self.model, self.data
-        fx, fy, fz, mx, my, mz = self.wrist_wrench()
+        R = data.xmat[self._tool].tolist()
+        F = data.xmat[self._flange].tolist()
+        fx, fy, fz, mx, my, mz = self.wrist_wrench(F, R)
         if self._noise:
             nx, ny, nz = self._gauss3()
             fx, fy, fz = fx + nx, fy + ny, fz + nz
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, self._tool, self._vel, 0)
         wx, wy, wz, vx, vy, vz = self._vel.tolist()
-        R = data.xmat[self._tool].tolist()
         x, y, z = data.xpos[self._tool].tolist()
         q = self._resolution
         if q > 0:
@@ -722,14 +740,17 @@ class MujocoBackend:
             x, y, z = x / MM, y / MM, z / MM
         self._angles = _angles(R, self._angles)
         fl = data.xpos[self._flange].tolist()
-        self._flange_angles = _angles(data.xmat[self._flange].tolist(), self._flange_angles)
-        self._cmd_angles = _angles(self._R_d, self._cmd_angles)
+        self._flange_angles = _angles(F, self._flange_angles)
+        if self._R_d is not self._cmd_angles_of:  # the setpoint turned since the last reading
+            self._cmd_angles = _angles(self._R_d, self._cmd_angles)
+            self._cmd_angles_of = self._R_d
         c = self._p_d
+        k = 1.0 / MM
         return State6(self._tick * self.period, Pose6(x, y, z, *self._angles),
-                      Twist6(vx / MM, vy / MM, vz / MM, wx, wy, wz),
-                      Wrench6(fx, fy, fz, mx / MM, my / MM, mz / MM),
-                      Pose6(c[0] / MM, c[1] / MM, c[2] / MM, *self._cmd_angles),
-                      Pose6(fl[0] / MM, fl[1] / MM, fl[2] / MM, *self._flange_angles),
+                      Twist6(vx * k, vy * k, vz * k, wx, wy, wz),
+                      Wrench6(fx, fy, fz, mx * k, my * k, mz * k),
+                      Pose6(c[0] * k, c[1] * k, c[2] * k, *self._cmd_angles),
+                      Pose6(fl[0] * k, fl[1] * k, fl[2] * k, *self._flange_angles),
                       tuple(R), tuple(self.driver.joints(data)))
 
     def _gauss3(self) -> tuple[float, float, float]:
