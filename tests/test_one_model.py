@@ -301,3 +301,15 @@ def test_a_world_file_gives_its_arcs_to_the_compiler(tmp_path):
     contour = plan.sequence[1].predictions["contour"]
     assert contour["radius"] == 60.0
     assert [(p["radius"], p["convex"]) for p in contour["pieces"] if p["kind"] == "arc"] == [(60.0, True), (60.0, False)]
+
+
+def test_a_lost_contact_warning_names_a_speed_that_keeps_it():
+    # I 0.1 /s at 10 mm/s loses contact (eq. 25 says 4.7 N of 10 N: kept); the hint's speed keeps it
+    plan, result, _, _ = _contour_run(80, 10, 0.1)
+    assert result.message.endswith("lost contact")
+    kept = plan.sequence[1].predictions["contour"]["contact_kept_below"]
+    (w,) = [w for w in plan.warnings if "contact will be lost" in w.message]
+    assert f"go slower than {kept:.3g} mm/s" in w.hint and 5.0 < kept < 10.0
+    plan, result, _, least = _contour_run(80, 0.95 * kept, 0.1)
+    assert result.outcome == "done" and least > 0.5
+    assert not plan.sequence[1].predictions["contour"]["contact_lost"]

@@ -910,6 +910,19 @@ class Lowerer:
             self._stability_cache[key] = predict.contour_errors(pieces, speed, force, model)
         return self._stability_cache[key]
 
+    def _contour_kept_speed(self, f: DirectionPlan, tr: DirectionPlan, speed: float, force: float, arcs) -> float:
+        """The largest speed (within 3 % of ``speed``) at which the contour model keeps contact.
+
+        Only asked when contact is lost at ``speed``: a bisection of a few model runs."""
+        lo, hi = 0.0, speed
+        while hi - lo > 0.03 * speed:
+            mid = 0.5 * (lo + hi)
+            if min(p.min_force for p in self._contour_model(f, tr, mid, force, arcs)) <= 0.0:
+                hi = mid
+            else:
+                lo = mid
+        return lo
+
     def _contour_prediction(self, move: MovePlan, written, warnings: list[Warning_]) -> None:
         arcs = self._contour_arcs()
         if arcs is None:
@@ -959,11 +972,14 @@ class Lowerer:
             f.predictions["arc_force_error_model"] = arc["force_error_convex"]
             f.predictions["arc_peak_force_error"] = arc["peak_force_error"]
             if lost:
+                kept = self._contour_kept_speed(f, tr, speed, abs(f_d), arcs)
+                arc["contact_kept_below"] = round(kept, 3)
                 warnings.append(self._warning(
                     written[f.name], f"contact will be lost on the arcs: modelled tick by tick, the force error "
                                      f"reaches the setpoint {abs(f_d):g} N (r = {radius:g} mm at {speed:g} mm/s; "
                                      f"eq. 25 alone says {error:.3g} N)",
-                    "go slower, or raise the force or the gains (the tracking gain most)"))
+                    f"go slower than {kept:.3g} mm/s (the model keeps contact there), or raise the force or "
+                    "the gains (the tracking gain most)"))
         elif error >= abs(f_d):
             warnings.append(self._warning(
                 written[f.name], f"contact will be lost on the arcs: the force error v²/(r·K_f·K_tr) = {error:.3g} N "
