@@ -276,6 +276,8 @@ def test_contour3d_follows_the_edge_and_presses_the_table():
     assert arc and min(math.hypot(s.wrench.fx, s.wrench.fy) for s in arc) > 5.0
     outline = backend.describe()["outline"][0]
     assert outline[0] == [0.0, 7.5, 0.0] and len(outline) > 500
+    geometry = backend.geometry()  # what the plot draws: the edge from above, the table from the side
+    assert geometry["top"][0][0] == [0.0, 7.5] and geometry["side"][0][0][1] == 7.5
 
 
 def test_contour3d_concave_arc_is_smooth():

@@ -81,6 +81,10 @@ class Scene:
     outline: tuple[tuple[tuple[float, ...], ...], ...] = ()
     hole: Optional[tuple[tuple[float, ...], tuple[float, float, float]]] = None
     hole_depth: float = 0.0  # mm
+    # what a plot draws (runtime/plot3d.py): polylines in mm of the start frame, seen from
+    # above ((x, y) points) and from the side ((x, z) points)
+    top: tuple[tuple[tuple[float, float], ...], ...] = ()
+    side: tuple[tuple[tuple[float, float], ...], ...] = ()
     # the user file's own <option>, <default>, <asset>, ... (a whole parsed MJCF), or None
     user_root: Optional[ET.Element] = None
 
@@ -149,7 +153,8 @@ def wall3d(params: Mapping[str, object]) -> Scene:
               f'<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>{table}</body>')
     outline = (((-100.0, 0.0, surface), (100.0, 0.0, surface)),)
     return Scene("wall3d", bodies, ToolGeom("sphere", (STYLUS_RADIUS,)), p["friction"], params=p,
-                 moving="table", velocity=p["velocity"], outline=outline)
+                 moving="table", velocity=p["velocity"], outline=outline,
+                 side=(((-100.0, surface), (100.0, surface)),))
 
 
 # ---- contour3d ------------------------------------------------------------------------------
@@ -206,9 +211,11 @@ def contour3d(params: Mapping[str, object]) -> Scene:
         n += 1
     # the plate's bulk behind the edge, well clear of the stylus (it only closes the plate)
     geoms.append(_box("plate_bulk", (-25.0, 240.0 + p["gap"] + STYLUS_RADIUS, zc), (125.0, 200.0, zh)))
-    outline = (tuple((x, y, 0.0) for x, y in plane.edge_path()),)
+    edge = tuple(plane.edge_path())
+    outline = (tuple((x, y, 0.0) for x, y in edge),)
     return Scene("contour3d", "".join(geoms), ToolGeom("sphere", (STYLUS_RADIUS,)), p["friction"],
-                 params=p, outline=outline)
+                 params=p, outline=outline, top=(edge,),
+                 side=(((-150.0, surface), (300.0, surface)), ((-150.0, top), (300.0, top))))
 
 
 # ---- insertion3d ----------------------------------------------------------------------------
@@ -296,8 +303,14 @@ def insertion3d(params: Mapping[str, object]) -> Scene:
         [(sx * hw, sy * hw, 0.0) for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1), (1, 1))],
         [(sx * hw, sy * hw, depth) for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1), (1, 1))]))
     hole = (tuple(v for row in R_WH for v in row), p_WH)
+    # the hole's section through its axis (y = 0 in H), 40 mm of plate on each side
+    section = [(-hw - 40.0, 0.0), (-hw - ch, 0.0), (-hw, ch), (-hw, depth), (hw, depth), (hw, ch),
+               (hw + ch, 0.0), (hw + 40.0, 0.0)]
+    side = (tuple((q[0], q[2]) for q in (_apply(R_WH, p_WH, (u, 0.0, z)) for u, z in section)),)
+    top = tuple(tuple((q[0], q[1]) for q in square) for square in outline)
     return Scene("insertion3d", bodies, ToolGeom("box", (w / 2, w / 2, length)), p["friction"],
-                 assets="".join(assets), params=p, outline=outline, hole=hole, hole_depth=depth)
+                 assets="".join(assets), params=p, outline=outline, hole=hole, hole_depth=depth,
+                 top=top, side=side)
 
 
 def _apply(R, p, pt):

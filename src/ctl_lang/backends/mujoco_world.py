@@ -492,6 +492,15 @@ class MujocoBackend:
                 "tool": {"kind": scene.tool.kind, "size": list(scene.tool.size)},
                 "tool_length": self._tool_length / MM}
 
+    def geometry(self) -> dict:
+        """The workpiece for ``ctl run --plot`` (runtime/plot3d.py): ``{"top": polylines of (x, y),
+        "side": polylines of (x, z)}`` in mm of the tool's start frame (empty for a user world)."""
+        scene = self.scene
+        if scene is None:
+            return {}
+        return {"top": [list(map(list, line)) for line in scene.top],
+                "side": [list(map(list, line)) for line in scene.side]}
+
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The exact tool tip position (mm) and rotation matrix, world axes."""
         return self.data.xpos[self._tool].copy() / MM, self.data.xmat[self._tool].reshape(3, 3).copy()
