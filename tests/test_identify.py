@@ -182,3 +182,15 @@ def test_identify_is_registered_and_light():
             "print(sorted(m for m in ('scipy', 'matplotlib', 'pymunk', 'mcap') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_a_step_up_and_back_down_is_fitted_whole(tmp_path, capsys):
+    t, up, y_up = simulate_step(14.0, 0.6, 0.006, noise=0.01, seed=5)
+    _, down, y_down = simulate_step(14.0, 0.6, 0.006, t_step=1.4)  # the same step 1.1 s later
+    trace = tmp_path / "updown.csv"
+    write_csv(trace, t, up - down, y_up - y_down)
+    assert main(["identify", str(trace), "--time", "time_s", "--commanded", "setpoint_mm",
+                 "--measured", "encoder_mm", "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert fit["step"] == pytest.approx(10.0) and fit["step_time"] == pytest.approx(0.3, abs=0.021)
+    assert fit["omega"] == pytest.approx(14.0, rel=0.03) and fit["zeta"] == pytest.approx(0.6, rel=0.03)

@@ -219,7 +219,14 @@ def _find_step(data: StepData) -> tuple[float, float, int]:
     if after < MIN_SAMPLES_AFTER:
         raise IdentifyError(f"{data.source}: the step comes {after} samples before the end of the "
                             f"trace; the fit needs at least {MIN_SAMPLES_AFTER} samples of the response")
-    size = float(u[int(big[-1]) + 1] - u[first])
+    # the first step: its big changes a few samples apart (a pulse of a few ticks); a later
+    # step (back down, say) is fitted too, but the size reported is the first one's
+    last = first
+    for i in big[1:]:
+        if i - last > 3:
+            break
+        last = int(i)
+    size = float(u[last + 1] - u[first])
     return size, float(data.t[first + 1] - data.applied_shift), first
 
 
