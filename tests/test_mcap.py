@@ -125,3 +125,20 @@ def test_a_file_that_is_not_mcap_is_refused(tmp_path):
     bad.write_bytes(b"not an mcap file at all")
     with pytest.raises(ValueError, match="not a readable MCAP trace"):
         read_mcap_columns(str(bad))
+
+
+def test_a_spatial_run_gets_the_same_channels_from_its_own_columns(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    from pathlib import Path
+    program = Path(__file__).resolve().parents[1] / "programs" / "press3d.ctl"
+    for name in ("s.csv", "s.mcap"):
+        assert main(["run", str(program), "--json", "--trace", str(tmp_path / name)]) == 0
+        capsys.readouterr()
+    csv = read_csv(str(tmp_path / "s.csv"))
+    columns, events = read_mcap_columns(str(tmp_path / "s.mcap"))
+    assert {"z", "ax", "fz", "mx", "wz", "sp_z", "tf_z"} <= set(columns)
+    assert set(columns) == set(csv.columns) - {"outcome"}
+    for name in ("z", "fz", "q1"):
+        if name in columns:
+            np.testing.assert_allclose(np.array(columns[name], dtype=float), csv[name], rtol=1e-9, atol=1e-9)
+    assert events[-1]["outcome"] == "done"
