@@ -16,12 +16,15 @@ One control period ``T = 1/rate`` (``command(twist)`` then ``step()``):
    period, so that the driver integrating it lands on ``X_WFd`` without drift.
 2. **Flange driver.** A :class:`FlangeDriver` moves the flange. ``arm point`` (:class:`PointDriver`)
    is the paper's ideal robot: six decoupled identical loops ``h(s) = wp²/(s² + 2ζ wp s + wp²)``
-   (paper eq. 6) in closed form for the held input, translations per world axis, the rotation on
-   the rotation vector of the setpoint relative to the flange orientation at the period's start
-   (exact for a rotation about one axis, and to first order otherwise). ``arm ur5e`` is
+   (paper eq. 6), translations per world axis, the rotation on the rotation vector of the
+   setpoint relative to the flange (exact for a turn about one axis, first-order otherwise). At
+   each period's start the flange is put at the closed-form held-step response; over the period
+   MuJoCo integrates the same loop as joint springs (see :class:`PointDriver`). ``arm ur5e`` is
    ``ctl_lang.backends.ur5e.Ur5eDriver`` (another module).
 3. **Physics.** ``n = round(substep_rate / rate)`` MuJoCo steps per period (1 kHz by default,
-   integrator ``implicitfast``); the driver's ``control`` runs before each.
+   integrator ``implicitfast``, elliptic cones, solref two steps; ``docs/mujoco.md`` gives the
+   contact settings and the measured contact stiffness); the driver's ``control`` runs before
+   each step, or once for the period when the driver says ``per_step = False``.
 4. **Compliant wrist and sensor.** The tool body hangs from the flange on six joints placed at
    the compliance centre C: slides along the flange's x, y, z, then hinges about x, y, z, with
    stiffness ``k = 1/c`` (the program's six compliances) and damping ``k·tau`` with the robot's
@@ -29,10 +32,12 @@ One control period ``T = 1/rate`` (``command(twist)`` then ``step()``):
    stiffness about C in tool axes is ``diag(1/c)`` and the compliance seen at the tip is
    ``C_tip = Aᵀ·diag(c)·A`` with ``A`` the wrench transform from tip to centre (a force at the
    tip about an offset centre turns the tool). The sensor reads the joints' spring-damper
-   wrench: the wrench the tool exerts on the environment (= the wrist's wrench on the tool in
-   a quasi-static contact), world axes, moment about the tip; +fz when pressing a table lying
-   along +z. The tool is gravity-compensated (a resting free tool reads zero). Its mass and
-   inertia (at C) put its resonance at ``tool_frequency`` (250 rad/s) for the stiffest axis.
+   wrench (the slides' generalized forces are the force in flange axes, the hinges' the moment
+   about C along each hinge's turned axis, solved exactly): the wrench the tool exerts on the
+   environment (= the wrist's wrench on the tool in a quasi-static contact), world axes, moment
+   about the tip; +fz when pressing a table lying along +z. The tool is gravity-compensated (a
+   resting free tool reads zero). Its mass and inertia (at C) put its resonance at
+   ``tool_frequency`` (250 rad/s) for the stiffest axis.
 5. **Measurement.** ``read()`` gives the tip pose (positions quantised by ``resolution``), the tip
    twist, the wrench with Gaussian ``noise`` (std, N) on fx, fy, fz, the tip setpoint, the
    flange pose, the rotation matrix and the driver's joint angles. Angles are unwrapped from one
@@ -58,13 +63,18 @@ its exact position and velocity once a period, so contacts see the true relative
                                         supervision after each period; a pair makes the backend
                                         raise BackendFault(kind, message)
     joints(data) -> tuple               joint angles (rad); () for point
+    per_step: bool (optional, True)     False: control() sets a whole period up at once and the
+                                        backend runs the period's steps in one mj_step call
 
-:func:`load_driver` picks the driver by ``robot.arm``.
+:func:`load_driver` picks the driver by ``robot.arm``. ``describe()`` and ``geometry()`` give the
+workpiece's outline for plots; ``insertion_depth()``, ``table_offset()``, ``tool_pose()`` and
+``wrist_wrench()`` serve tests and benchmarks.
 
 Options (constructor keywords, or ``BackendOptions.extra`` with the same names):
 ``substep_rate`` (Hz, 1000), ``tool_frequency`` (rad/s, 250), ``tool_length`` (mm, 100: tip to
 flange along the tool's -z), ``contact_timeconst`` (s, 0 = two substeps), ``contact_dmax``
-(0.99). The contact model and its measured stiffness are described in ``docs/mujoco.md``.
+(0 = 0.95 frictionless, 0.9 with friction). The contact model and its measured stiffness are
+described in ``docs/mujoco.md``.
 """
 
 from __future__ import annotations
@@ -117,35 +127,8 @@ class FlangeDriver(Protocol):
 
 # ---- rotations ------------------------------------------------------------------------------
 
-def _skew(w):
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-def rotation_exp(phi) -> np.ndarray:
-    """exp([phi]x): the rotation by the rotation vector ``phi`` (Rodrigues)."""
-    phi = np.asarray(phi, dtype=float)
-    angle = math.sqrt(float(phi @ phi))
-    K = _skew(phi)
-    if angle < 1e-8:
-        return np.eye(3) + K + 0.5 * K @ K
-    return np.eye(3) + (math.sin(angle) / angle) * K + ((1.0 - math.cos(angle)) / angle ** 2) * (K @ K)
-
-
-def rotation_exp_many(phis: np.ndarray) -> np.ndarray:
-    """:func:`rotation_exp` of each row of an (n, 3) array: (n, 3, 3)."""
-    angle = np.sqrt(np.einsum("ij,ij->i", phis, phis))
-    small = angle < 1e-8
-    safe = np.where(small, 1.0, angle)
-    a = np.where(small, 1.0 - angle ** 2 / 6.0, np.sin(safe) / safe)
-    b = np.where(small, 0.5 - angle ** 2 / 24.0, (1.0 - np.cos(safe)) / safe ** 2)
-    x, y, z = phis[:, 0], phis[:, 1], phis[:, 2]
-    zero = np.zeros_like(x)
-    K = np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2)
-    return np.eye(3)[None] + a[:, None, None] * K + b[:, None, None] * (K @ K)
-
-
 def rotation_log(R: np.ndarray) -> np.ndarray:
-    """The rotation vector of ``R`` (inverse of :func:`rotation_exp`, angle in [0, pi])."""
+    """The rotation vector of the rotation matrix ``R`` (angle in [0, pi])."""
     cos = max(-1.0, min(1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
     angle = math.acos(cos)
     v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
@@ -156,20 +139,6 @@ def rotation_log(R: np.ndarray) -> np.ndarray:
         axis = (R[:, i] + np.eye(3)[i]) / math.sqrt(max(1e-300, 2.0 * (1.0 + R[i, i])))
         return angle * axis
     return (angle / (2.0 * math.sin(angle))) * v
-
-
-def matrix_to_quat_many(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions (w, x, y, z) of (n, 3, 3) rotation matrices."""
-    out = np.empty((R.shape[0], 4))
-    for i in range(R.shape[0]):
-        mujoco.mju_mat2Quat(out[i], R[i].ravel())
-    return out
-
-
-def fixed_angles(R: np.ndarray) -> tuple[float, float, float]:
-    """(ax, ay, az) with ``R = Rz(az)·Ry(ay)·Rx(ax)`` (Pose6's convention)."""
-    ay = math.asin(max(-1.0, min(1.0, -R[2, 0])))
-    return math.atan2(R[2, 1], R[2, 2]), ay, math.atan2(R[1, 0], R[0, 0])
 
 
 def _unwrap(angle: float, previous: float) -> float:
