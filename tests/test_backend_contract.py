@@ -117,3 +117,54 @@ def test_a_missed_heartbeat_is_a_safe_stop_that_says_so(lab):
     assert summary["outcome"] == "stopped"
     assert "missed 3 periods" in summary["message"]
     assert (elsewhere / "t.csv").read_text().count("\n") >= 5  # the trace is kept
+
+
+REALTIME = '''\
+import time
+
+from ctl_lang.backends.null import NullBackend
+
+
+class PacedRobot(NullBackend):
+    """Keeps real time as a robot driver does; its command() stalls once, on the 10th tick."""
+
+    realtime = True
+
+    def reset(self, options):
+        super().reset(options)
+        self._deadline = None
+        self._commands = 0
+
+    def command(self, twist):
+        self._commands += 1
+        if self._commands == 10:
+            time.sleep(2.5 * self.period)  # a hiccup: this tick's work overruns the period
+        super().command(twist)
+
+    def step(self):
+        super().step()
+        now = time.perf_counter()
+        self._deadline = (self._deadline or now) + self.period
+        if self._deadline > now:
+            time.sleep(self._deadline - now)
+        else:
+            self._deadline = now
+'''
+
+
+def test_a_real_time_backends_late_ticks_are_counted_and_reported(lab):
+    folder, elsewhere = lab
+    (folder / "paced.py").write_text(REALTIME, encoding="utf-8")
+    proc = ctl(["run", str(folder / "prog.ctl"), "--backend", "paced:PacedRobot", "--json",
+                "--trace", "t.csv"], cwd=elsewhere)
+    assert proc.returncode == 0, proc.stderr
+    timing = json.loads(proc.stdout)["timing"]
+    assert timing["period"] == pytest.approx(0.02) and timing["ticks"] >= 9
+    assert timing["late"] >= 1 and timing["max"] >= 0.05  # the stalled tick
+    assert "ticks took longer than the robot's period" in proc.stderr
+    text = ctl(["run", str(folder / "prog.ctl"), "--backend", "paced:PacedRobot", "--trace", "t.csv"],
+               cwd=elsewhere)
+    assert any(line.startswith("timing: ") and "ticks late" in line for line in text.stdout.splitlines())
+    plain = ctl(["run", str(folder / "prog.ctl"), "--backend", "lab_robot:LabRobot", "--json",
+                 "--trace", "t.csv"], cwd=elsewhere)
+    assert "timing" not in json.loads(plain.stdout)  # a simulator is not timed

@@ -122,12 +122,20 @@ def handle(args) -> int:
         except Exception as exc:  # a plot must never hide the outcome of the run
             print(f"warning: could not draw the plot: {exc}", file=sys.stderr)
             plot_path = None
+    timing = getattr(result, "timing", None)
     if args.json:
-        print_json(result.to_json())
+        summary = result.to_json()
+        if timing is not None:
+            summary["timing"] = timing.to_json()
+        print_json(summary)
     else:
         sys.stdout.write(format_result(result, plan, args.file))
         if plot_path:
             print(f"plot:  {plot_path}")
+    if timing is not None and timing.late:
+        print(f"{args.file}: warning: {timing.late} of {timing.ticks} ticks took longer than the "
+              f"robot's period: their commands went out a period late (docs/backends.md, Timing)",
+              file=sys.stderr)
     if result.outcome == "stopped":
         print(f"{args.file}: {result.message}", file=sys.stderr)
         return EXIT_SAFE_STOP
@@ -166,15 +174,22 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
     # An .mcap trace is written from the in-memory trace once the run has ended (also after a
     # safe stop); any other name is streamed as CSV during the run.
     mcap_path = trace_path if trace_path and trace_path.lower().endswith(".mcap") else None
+    timer = None
+    if getattr(backend, "realtime", False):  # a real robot: time the executor against its period
+        from ..runtime.ticktimer import TickTimer
+        timer = TickTimer(backend)
     bar = None
     if progress:
         from ..runtime.progress import ProgressLine, time_horizon
         bar = ProgressLine(delay=1.0)
         bar.start(len(plan.sequence), time_horizon(plan))
     try:
-        result = execute(plan, backend, seed=seed, base_dir=os.path.dirname(os.path.abspath(path)),
+        result = execute(plan, timer or backend, seed=seed,
+                         base_dir=os.path.dirname(os.path.abspath(path)),
                          trace_path=None if mcap_path else trace_path, progress=bar,
                          max_time=max_time, watchdog=watchdog)
+        if timer is not None:
+            result.timing = timer.timing()  # read by format_result and --json
         if mcap_path:
             _write_mcap(result, plan, mcap_path, backend_name, seed)
     except BackendError as exc:  # the world could not be built: point at the `world` statement
@@ -340,5 +355,8 @@ def format_result(result, plan, path: str) -> str:
         speed = f" ({result.sim_time:.1f} s simulated in {result.wall_time:.2f} s, " \
                 f"{result.sim_time / result.wall_time:.0f}x real time)"
     lines.append(f"outcome: {result.outcome} - {result.message}{speed}")
+    timing = getattr(result, "timing", None)  # a real-time backend's ticks, timed (ticktimer.py)
+    if timing is not None:
+        lines.append(timing.text())
     lines.append(f"trace: {result.trace.path}")
     return "\n".join(lines) + "\n"
