@@ -951,8 +951,10 @@ class Lowerer:
         f.predictions["arc_force_error_with_lag"] = predict.arc_force_error_with_lag(
             speed, radius, f.K_vx, tr.K_vx, self.robot.omega, self.robot.zeta)
         modelled = None
-        # the planar worlds only: the spatial ones add the table's contact and an arm (not modelled)
-        if (self.space == "planar" and f.name == "y" and tr.name == "az" and f.law is not None
+        # the planar worlds and the ideal spatial robot (the same loop in the plane of the edge);
+        # an arm's own dynamics are not in the model
+        if ((self.space == "planar" or self.robot.arm == "point") and f.name == "y" and tr.name == "az"
+                and f.law is not None
                 and tr.law is not None and f_d):
             modelled = self._contour_model(f, tr, speed, abs(f_d), arcs)
         if modelled:
