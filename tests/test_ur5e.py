@@ -420,3 +420,18 @@ def test_rotation_vector_round_trip():
         w = rng.normal(size=3)
         w *= rng.uniform(0.0, 3.1) / np.linalg.norm(w)
         assert np.abs(ur5e._log_so3(ur5e._expm_so3(w)) - w).max() < 1e-9
+
+
+def test_checking_and_compiling_an_arm_program_imports_no_physics(tmp_path):
+    import subprocess
+    import sys
+    program = tmp_path / "arm.ctl"
+    program.write_text(fault_program(WZ=0.5))
+    code = ("import sys; from ctl_lang.cli import main\n"
+            "for command in ('check', 'compile'):\n"
+            "    assert main([command, sys.argv[1]]) == 0\n"
+            "bad = [m for m in ('mujoco', 'ctl_lang.backends.ur5e', 'ctl_lang.backends.ur5e_model') if m in sys.modules]\n"
+            "print('heavy:', bad)")
+    done = subprocess.run([sys.executable, "-c", code, str(program)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "heavy: []"
