@@ -128,3 +128,50 @@ def test_a_user_mjcf_world_runs_and_a_broken_one_is_reported_at_the_world_line(t
                          cwd=tmp_path)
     assert bad.returncode == 2
     assert bad.stderr.startswith("bad.ctl:1:1: broken.xml") and "Traceback" not in bad.stderr
+
+
+CORNER = """<mujoco><worldbody>
+  <geom name="table" type="box" size="0.1 0.1 0.01" pos="0 0 0.0155"/>
+  <geom name="wall_y" type="box" size="0.1 0.01 0.05" pos="0 0.0155 -0.03"/>
+  <geom name="wall_x" type="box" size="0.01 0.1 0.05" pos="0.0155 0 -0.03"/>
+</worldbody></mujoco>"""
+
+CORNER_PROGRAM = """world "corner.xml"
+robot {
+    compliance { x: 0.32 mm/N  y: 0.32 mm/N  z: 0.32 mm/N
+                 ax: 0.00002 rad/(N*mm)  ay: 0.00002 rad/(N*mm)  az: 0.0001 rad/(N*mm)
+                 centre at (0 mm, 40 mm, -60 mm) }
+    rate 100 Hz
+}
+frame corner { origin at tool  orientation fixed to tool }
+move compliantly in corner {
+    x: force 10 N  y: force 10 N  z: force 10 N  ax: force 0 N*mm  ay: force 0 N*mm  az: force 0 N*mm
+} until time > 2 s
+move compliantly in corner {
+    x: force 10 N  y: force 20 N  z: force 10 N  ax: force 0 N*mm  ay: force 0 N*mm  az: force 0 N*mm
+} until time > 1.5 s
+"""
+
+
+def test_the_decoupling_removes_the_wrists_coupling_from_a_force_step(tmp_path):
+    """A stylus pressed into a corner (walls at +x and +y, the table at +z: three constrained
+    translations) by a wrist whose centre is 60 mm behind the tip and 40 mm aside (a centre
+    straight behind couples y only with the rotation about x, which a round stylus does not
+    resist). A 10 N step of the y force: with the compliance block (K⁻¹) the other force
+    readings move by < 5 % of the step; with each law on its own diagonal, the z force — coupled
+    to y through the lever — moves visibly more."""
+    (tmp_path / "corner.xml").write_text(CORNER)
+    plan = compile_program(CORNER_PROGRAM, str(tmp_path / "corner.ctl"))
+    deviation = {}
+    for decouple in (True, False):
+        result = execute(plan, MujocoBackend(), decouple=decouple, watchdog=0, base_dir=str(tmp_path))
+        assert result.outcome == "done", result.message
+        tr = result.trace
+        before = (tr["move"] == 0) & (tr["t"] > 1.7)
+        after = tr["move"] == 1
+        step = np.mean(tr["fy"][after][-20:]) - np.mean(tr["fy"][before])
+        assert step == pytest.approx(10.0, abs=0.1)
+        deviation[decouple] = {c: np.max(np.abs(tr[c][after] - np.mean(tr[c][before]))) / step
+                               for c in ("fx", "fz")}
+    assert max(deviation[True].values()) < 0.05  # measured 0.4 %
+    assert deviation[False]["fz"] > 0.05 and deviation[False]["fz"] > 5 * deviation[True]["fz"]  # 7.2 %
