@@ -245,15 +245,19 @@ def test_friction_drags_against_sliding():
 
 # ---- contour3d -------------------------------------------------------------------------------
 
-def follow(backend, speed, ticks, fy=10.0, fz=5.0, record=None):
-    """Follow the edge: the normal from the measured xy force, an I force law along it and z."""
+def follow(backend, speed, ticks, fy=10.0, fz=5.0, record=None, friction=0.0):
+    """Follow the edge: the normal from the measured xy force, an I force law along it and z.
+
+    With friction the tool also drags the edge along its travel, turning the measured force by
+    atan(friction) towards the tangent; the normal is turned back by that much."""
     gain = 0.32 * 0.5 * 11.0
     n = np.array([0.0, 1.0])
     for _ in range(ticks):
         st = backend.read()
         f = np.array(st.wrench[:2])
         if np.linalg.norm(f) > 1.0:
-            n = f / np.linalg.norm(f)
+            a = math.atan2(f[1], f[0]) + math.atan(friction)
+            n = np.array([math.cos(a), math.sin(a)])
         t = np.array([n[1], -n[0]])
         v = speed * t * (np.linalg.norm(f) > 1.0) + gain * (fy - f @ n) * n
         backend.command(Twist6(v[0], v[1], gain * (fz - st.wrench.fz)))
@@ -280,19 +284,28 @@ def test_contour3d_follows_the_edge_and_presses_the_table():
     assert geometry["top"][0][0] == [0.0, 7.5] and geometry["side"][0][0][1] == 7.5
 
 
-def test_contour3d_concave_arc_is_smooth():
-    """The concave arc (boxes tangent every 0.5 degree) at 20 mm/s: no lost touch, no chatter."""
+@pytest.mark.parametrize("friction", [0.0, 0.2])
+def test_contour3d_concave_arc_is_smooth(friction):
+    """The concave arc (a tendon limit, exact, frictionless) at 20 mm/s: no lost touch, no ripple
+    in force or speed; with friction too (the hand loop then tilts its normal by atan(friction),
+    which on this frictionless arc is a wrong guess: the force level differs, not its smoothness)."""
     from ctl_lang.backends.worlds import contour
     edge = contour(gap=5.0)
     concave = next(p for p in edge.pieces if p.kind == "arc" and p.sweep < 0)
-    backend = make("contour3d", rate=100.0)
+    backend = make("contour3d", params={"friction": friction}, rate=100.0)
     record = []
-    follow(backend, 20.0, 3600, record=record)  # 36 s: past the concave arc
+    follow(backend, 20.0, 3600, record=record, friction=friction)  # 36 s: past the concave arc
     on_arc = [s for s in record if concave.s0 + 20.0 < edge.nearest((s.pose.x, s.pose.y))[0]
               < concave.s0 + concave.length - 5.0]
     assert len(on_arc) > 800
     fxy = np.array([math.hypot(s.wrench.fx, s.wrench.fy) for s in on_arc])
-    assert fxy.min() > 9.5 and np.ptp(fxy) < 0.3 and fxy.std() < 0.05
+    speed = np.array([math.hypot(s.twist.vx, s.twist.vy) for s in on_arc])
+    assert fxy.min() > 9.5  # in touch all along
+    # smooth: tick to tick the force moves by < 0.01 N and the speed by < 0.05 mm/s (on boxes
+    # tangent to the arc every half degree the speed jumped by up to 28 mm/s with friction)
+    assert np.abs(np.diff(fxy)).max() < 0.01 and np.abs(np.diff(speed)).max() < 0.05
+    if friction == 0:
+        assert np.ptp(fxy) < 0.1 and speed.mean() == pytest.approx(19.2, abs=0.3)  # the I law's lag
 
 
 # ---- insertion3d -----------------------------------------------------------------------------

@@ -27,13 +27,9 @@ from .base import BackendError
 from .worlds import STYLUS_RADIUS, WORLD_PARAMS, contour
 
 __all__ = ["Scene", "ToolGeom", "build_scene", "world_params", "wall3d", "contour3d", "insertion3d",
-           "user_scene", "CONCAVE_STEP"]
+           "user_scene"]
 
 MM = 1e-3  # m per mm
-# the concave arc of contour3d is made of boxes whose faces are tangent to it every CONCAVE_STEP:
-# the stylus centre path then deviates from the circle by (R - r)·step²/8 = 0.7 µm and turns by
-# 0.5 degree at each joint (see docs/mujoco.md for the measured force ripple)
-CONCAVE_STEP = math.radians(0.5)
 TABLE_HALF = 0.6  # m: half the side of the tables
 CONTACT_CLASS = "workpiece"  # the <default> class the built-in workpieces' geoms use
 
@@ -85,6 +81,11 @@ class Scene:
     # above ((x, y) points) and from the side ((x, z) points)
     top: tuple[tuple[tuple[float, float], ...], ...] = ()
     side: tuple[tuple[tuple[float, float], ...], ...] = ()
+    # concave arcs held exactly: <tendon> children (a limited spatial tendon from the arc's
+    # centre to the tool's "tip" site each), and per tendon (name, centre x, y, radius, start
+    # angle, sweep) in mm and rad, so the backend lets each act only over its own arc
+    tendons: str = ""
+    hollows: tuple[tuple, ...] = ()
     # the user file's own <option>, <default>, <asset>, ... (a whole parsed MJCF), or None
     user_root: Optional[ET.Element] = None
 
@@ -162,10 +163,14 @@ def wall3d(params: Mapping[str, object]) -> Scene:
 def contour3d(params: Mapping[str, object]) -> Scene:
     """The planar contour plate (worlds.contour) standing on a table, a stylus pressing on both.
 
-    The edge: straights are box faces, the convex half circles are cylinders (exact), the concave
-    one is boxes tangent to it every :data:`CONCAVE_STEP`. The plate stands on the table and
-    reaches 20 mm above the stylus centre; the table's surface is ``table_gap`` beyond the
-    stylus along +z.
+    The edge: straights are box faces, the convex half circles are cylinders (exact). The concave
+    one is exact too: a spatial tendon from the arc's centre to the stylus centre, limited to
+    ``R - r``, one-sided like a contact (the backend switches it on only over its own arc). A
+    tendon limit has no friction, so the concave arc is frictionless whatever ``friction`` says:
+    boxes tangent to the arc every half degree, the other way, jolted the light stylus at each
+    facet (with friction 0.1 its measured speed rippled by 6 mm/s std at 10 mm/s; docs/mujoco.md).
+    The plate stands on the table and reaches 20 mm above the stylus centre; the table's surface
+    is ``table_gap`` beyond the stylus along +z.
     """
     p = world_params("contour3d", params)
     for key in ("gap", "table_gap"):
@@ -177,6 +182,9 @@ def contour3d(params: Mapping[str, object]) -> Scene:
     zc, zh = 0.5 * (top + surface), 0.5 * (surface - top)
     half = TABLE_HALF / MM
     geoms = [_box("table", (100.0, 200.0, surface + 10.0), (half, half, 10.0))]
+    sites: list[str] = []
+    tendons: list[str] = []
+    hollows: list[tuple] = []
     n = 0
     for piece in plane.pieces:
         if piece.kind == "line":
@@ -197,24 +205,20 @@ def contour3d(params: Mapping[str, object]) -> Scene:
             cx, cy = piece.centre
             geoms.append(f'<geom name="edge{n}" class="{CONTACT_CLASS}" type="cylinder" '
                          f'pos="{_m((cx, cy, zc))}" size="{piece.radius * MM:.9g} {zh * MM:.9g}"/>')
-        else:  # concave: boxes outside the circle, their inner faces tangent to it
+        else:  # concave: a tendon limit keeps the stylus centre inside the circle, exactly
             cx, cy = piece.centre
-            count = max(1, math.ceil(abs(piece.sweep) / CONCAVE_STEP - 1e-9))
-            step = piece.sweep / count
-            depth = 10.0  # radial half thickness of each box
-            half_len = piece.radius * math.tan(abs(step) / 2)
-            for i in range(count):
-                a = piece.angle0 + step * (i + 0.5)
-                r = piece.radius + depth
-                geoms.append(_box(f"edge{n}_{i}", (cx + r * math.cos(a), cy + r * math.sin(a), zc),
-                                  (depth, half_len, zh), _zquat(a)))
+            sites.append(f'<site name="hollow{n}_centre" pos="{_m((cx, cy, p["table_gap"]))}"/>')
+            tendons.append(f'<spatial name="hollow{n}" limited="true" '
+                           f'range="0 {(piece.radius - STYLUS_RADIUS) * MM:.9g}">'
+                           f'<site site="hollow{n}_centre"/><site site="tip"/></spatial>')
+            hollows.append((f"hollow{n}", cx, cy, piece.radius, piece.angle0, piece.sweep))
         n += 1
     # the plate's bulk behind the edge, well clear of the stylus (it only closes the plate)
     geoms.append(_box("plate_bulk", (-25.0, 240.0 + p["gap"] + STYLUS_RADIUS, zc), (125.0, 200.0, zh)))
     edge = tuple(plane.edge_path())
     outline = (tuple((x, y, 0.0) for x, y in edge),)
-    return Scene("contour3d", "".join(geoms), ToolGeom("sphere", (STYLUS_RADIUS,)), p["friction"],
-                 params=p, outline=outline, top=(edge,),
+    return Scene("contour3d", "".join(geoms + sites), ToolGeom("sphere", (STYLUS_RADIUS,)), p["friction"],
+                 params=p, outline=outline, top=(edge,), tendons="".join(tendons), hollows=tuple(hollows),
                  side=(((-150.0, surface), (300.0, surface)), ((-150.0, top), (300.0, top))))
 
 

@@ -425,6 +425,8 @@ class MujocoBackend:
                                  wx, wy, wz)), T)
         if self._table_q is not None:
             self._place_table()
+        if self._hollows:
+            self._switch_hollows()
         if self._per_step:
             control, step = driver.control, mujoco.mj_step
             for _ in range(self._n):
@@ -608,6 +610,14 @@ class MujocoBackend:
                 asset = ET.SubElement(root, "asset")
             for el in ET.fromstring(f"<asset>{scene.assets}</asset>"):
                 asset.append(el)
+        if scene.tendons:
+            tendon = root.find("tendon")
+            if tendon is None:
+                tendon = ET.SubElement(root, "tendon")
+            for el in ET.fromstring(f"<t>{scene.tendons}</t>"):
+                el.set("solreflimit", solref)  # a concave arc holds like a contact
+                el.set("solimplimit", solimp)
+                tendon.append(el)
         worldbody = root.find("worldbody")
         if worldbody is None:
             worldbody = ET.SubElement(root, "worldbody")
@@ -644,6 +654,9 @@ class MujocoBackend:
             if int(j.qposadr[0]) != self._wq + i:
                 raise BackendError("internal: the wrist joints are not contiguous")
         self._hinges = [model.joint(f"wrist_{name}").id for name in _ROTATIONS]
+        # each concave arc's tendon: [id, centre x, y (m), radius (m), start angle, sweep, acting]
+        self._hollows = [[model.tendon(name).id, cx * MM, cy * MM, radius * MM, a0, sweep, None]
+                         for name, cx, cy, radius, a0, sweep in self.scene.hollows]
         self._table_q = self._table_v = None
         if self.scene.moving:
             j = model.joint(f"{self.scene.moving}_slide")
@@ -654,6 +667,26 @@ class MujocoBackend:
         """p_WFd = p_WEd + R_WEd·p_EF, with p_EF = (0, 0, -tool_length): the undeflected wrist."""
         L, R, p = self._tool_length, self._R_d, self._p_d
         return [p[0] - L * R[2], p[1] - L * R[5], p[2] - L * R[8]]
+
+    def _switch_hollows(self) -> None:
+        """Let each concave arc's tendon act only while the tool tip is over its arc (once a period).
+
+        Over the arc: at a polar angle about the arc's centre inside its sweep, widened by 1 mm
+        of arc at each end (where the arc meets its neighbours the two surfaces are tangent, so
+        acting a period early or late differs from the exact edge by micrometres), and inside
+        the arc's circle (beyond it lies the plate).
+        """
+        x, y = self.data.xpos[self._tool][:2].tolist()
+        for hollow in self._hollows:
+            tid, cx, cy, radius, a0, sweep, acting = hollow
+            dx, dy = x - cx, y - cy
+            margin = 1e-3 / radius
+            sign = 1.0 if sweep > 0 else -1.0
+            over = ((math.atan2(dy, dx) - a0) * sign + margin) % (2 * math.pi) <= abs(sweep) + 2 * margin
+            over = over and dx * dx + dy * dy <= radius * radius
+            if over != acting:
+                self.model.tendon_limited[tid] = over
+                hollow[6] = over
 
     def _place_table(self) -> None:
         """Put a moving table where its constant velocity has taken it (once a period)."""
