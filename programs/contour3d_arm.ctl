@@ -1,0 +1,43 @@
+# programs/contour3d_arm.ctl — follow the S-edge of a plate standing on a table with a six-joint arm:
+# 10 N against the edge, 5 N down on the table, orientation tracked about z
+world contour3d
+
+robot {
+    arm ur5e                                     # joint-space arm; `arm point`: the ideal robot
+    position_loop omega = 11 rad/s, zeta = 0.75  # every joint's closed position loop
+    compliance { x: 0.32 mm/N  y: 0.32 mm/N  z: 0.32 mm/N
+                 ax: 0.00002 rad/(N*mm)  ay: 0.00002 rad/(N*mm)  az: 0.0001 rad/(N*mm) }
+    rate 100 Hz
+    limit force 60 N
+}
+
+frame contact {
+    origin at tool
+    orientation tracked                          # turned by the tracking direction (about z)
+}
+
+task follow(v = 10 mm/s) {
+    move compliantly in contact {
+        x:  velocity 0 mm/s
+        y:  force 10 N using PI
+        z:  force 5 N using PI
+        ax: force 0 N*mm
+        ay: force 0 N*mm
+        az: velocity 0 rad/s
+    } until y force > 9 N for 0.2 s
+
+    move compliantly in contact {
+        x:  velocity v
+        y:  force 10 N using PI(kp = 0.75, ki = 8.3 /s)
+        z:  force 5 N using PI
+        ax: force 0 N*mm
+        ay: force 0 N*mm
+        az: track on velocity using I(ki = 1 /s)
+    } until {
+        distance > 1100 mm          => done
+        y force < 0.5 N for 0.1 s   => fail "lost contact"
+        time > 200 s                => fail "timeout"
+    }
+}
+
+run follow
