@@ -381,8 +381,9 @@ def _stable(law_type, gains, model) -> bool:
     return _schur_stable(_charpoly(_closed_loop(law_type, gains, model)))
 
 
-def gain_margin(law_type: str, gains, model: LoopModel, iterations: int = 50) -> float:
-    """The factor λ on all gains at which the loop becomes unstable (bisection from below)."""
+def gain_margin(law_type: str, gains, model: LoopModel, iterations: int = 36) -> float:
+    """The factor λ on all gains at which the loop becomes unstable (bisection from below; 36
+    halvings: within 2e-11 of the bracket, far below the 4 decimals the plan shows)."""
     gains = tuple(gains)
 
     def ok(scale):
