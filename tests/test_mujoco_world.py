@@ -328,7 +328,7 @@ def insert(backend, speed=10.0, ticks=700):
 
 
 @pytest.mark.parametrize("tilt, offset", [((3.0, 0.0), (1.0, 0.0)), ((0.0, -3.0), (0.0, 1.0)),
-                                          ((2.0, 2.0), (-0.7, 0.7))])
+                                          ((2.0, 2.0), (-0.7, 0.7)), ((-3.0, 3.0), (1.0, -1.0))])
 def test_insertion3d_builds_tilted_and_offset_and_a_hand_loop_inserts(tilt, offset):
     params = {"tilt": tuple(math.radians(a) for a in tilt), "offset": offset}
     backend = make("insertion3d", params=params, rate=100.0)
