@@ -1,8 +1,8 @@
 # test_one_model.py - the compiler's predictions against the loop the pymunk world runs (issue 12)
 """DESIGN.md §4 "One model": what ``ctl compile`` predicts is what ``ctl run`` does.
 
-* Force steps: for 20 loop configurations (compliance 0.1-1 mm/N, rate 25-250 Hz, I and PI at
-  0.5-4x the design rule, two position loops, the damper changed, the delay or a resolution set in some) the
+* Force steps: for 21 loop configurations (compliance 0.1-1 mm/N, rate 25-250 Hz, I and PI at
+  0.5-4x the design rule, the designed state feedback, two position loops, the damper changed, the delay or a resolution set in some) the
   compiler's 90 % rise, overshoot and 2 % settling are compared with a step simulated in the
   pymunk world with the runtime's own laws: within 10 %. At 0.95x and 1.05x of the compiler's
   stability boundary the simulated loop decays and grows, as the compiler says.
@@ -68,6 +68,7 @@ CONFIGS = [
     # with a position resolution the servos interpolate the setpoint over the period
     ("PI", 1.0, 0.32, 50, A, "resolution 0.001 mm"),
     ("I", 2.0, 1.0, 25, A, "resolution 0.001 mm"),
+    ("state_feedback", 1.0, 0.32, 50, A, ""),
 ]
 
 
@@ -75,6 +76,8 @@ def _law_text(law: str, factor: float, omega: float) -> str:
     # the design rule (DESIGN.md §4): I ki = 0.5 wp; PI kp = 1, ki = wp
     if law == "I":
         return f"I(ki = {0.5 * omega * factor:g} /s)"
+    if law == "state_feedback":
+        return f"state_feedback(speed = {100 * factor:g} %)"
     return f"PI(kp = {factor:g}, ki = {omega * factor:g} /s)"
 
 
@@ -165,7 +168,10 @@ def test_stability_boundary_as_predicted(config):
         assert (radius < 1) == expect_decay
         # long enough for the model's slowest mode to change by a factor of 10 and more
         ticks = min(3000, max(150, int(3 * math.log(10) / abs(math.log(radius)))))
-        law = LawPlan(law_type, kp=scaled[0] if law_type == "PI" else 0.0, ki=scaled[-1])
+        if law_type == "state_feedback":
+            law = LawPlan(law_type, kp=scaled[1], ki=scaled[0], gains=scaled)
+        else:
+            law = LawPlan(law_type, kp=scaled[0] if law_type == "PI" else 0.0, ki=scaled[-1])
         y = _simulate_step(robot, law, ticks)
         assert _decays(y) == expect_decay, f"{factor}x the boundary"
 

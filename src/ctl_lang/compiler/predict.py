@@ -147,8 +147,14 @@ def contour_errors(pieces, speed: float, force: float, model: ContourModel, lead
     c, tau, k0 = model.compliance, model.damping, 1.0 / model.compliance
     f_type, f_gains = model.force_law
     t_type, t_gains = model.track_law
-    f_kp = f_gains[0] if f_type == "PI" else 0.0
-    f_ki = f_gains[-1] if f_type != "state_feedback" else f_gains[0]
+    # every force law as u = c·(g1·e − g2·Ḟ − g3·F̈) on the measured force (runtime/laws.py):
+    # I is (ki, 0, 0), PI (ki, kp, 0), state feedback its three gains
+    if f_type == "I":
+        g_e, g_d, g_dd = f_gains[0], 0.0, 0.0
+    elif f_type == "PI":
+        g_e, g_d, g_dd = f_gains[1], f_gains[0], 0.0
+    else:
+        g_e, g_d, g_dd = f_gains
     t_kp = t_gains[0] if t_type == "PI" else 0.0
     t_ki = t_gains[-1]
     path = _tool_path([ContourPiece("line", speed * lead_in + 1.0)] + list(pieces), model.stylus_radius)
@@ -157,7 +163,7 @@ def contour_errors(pieces, speed: float, force: float, model: ContourModel, lead
     y = [force * c, force * c, 0.0]
     queue = [(0.0, 0.0)] * model.delay
     phi = 0.0
-    F_prev = theta_prev = None
+    F_prev = F_prev2 = theta_prev = None
     index, records = 0, [[] for _ in path]
     for _ in range(max_ticks):
         piece = path[index]
@@ -176,8 +182,10 @@ def contour_errors(pieces, speed: float, force: float, model: ContourModel, lead
         if normal <= 0.0:
             break
         e = force - fy
-        uy = c * (f_ki * e - (f_kp * (fy - F_prev) / T if F_prev is not None else 0.0))
-        F_prev = fy
+        if F_prev is None:  # the move's first tick: no derivative kick (docs/laws.md)
+            F_prev = F_prev2 = fy
+        uy = c * (g_e * e - g_d * (fy - F_prev) / T - g_dd * (fy - 2.0 * F_prev + F_prev2) / (T * T))
+        F_prev, F_prev2 = fy, F_prev
         w = t_ki * theta + (t_kp * (theta - theta_prev) / T if theta_prev is not None else 0.0)
         theta_prev = theta
         mid = phi + 0.5 * T * w  # the twist is expressed at the frame's mid-period orientation
