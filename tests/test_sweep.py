@@ -386,3 +386,16 @@ def test_json_summary_on_the_command_line(tmp_path):
     assert data["summary"]["outcomes"] == {"done": 1, "fail": 1}
     assert data["summary"]["causes"] == {"jammed": 1}
     assert data["interrupted"] is False and data["files"]["csv"].endswith("sweep.csv")
+
+
+def test_one_component_of_a_tuple_world_parameter():
+    """A spatial world's `tilt = (2 deg, -1.5 deg)`: tilt.y varies its second number only."""
+    import math
+
+    sweep = build_sweep(str(PROGRAMS / "insertion3d.ctl"), ["tilt.y=3deg", "offset.x=1mm"])
+    assert sweep.program.backend == "mujoco"  # as ctl run picks it for a spatial program
+    plan = compile_job(sweep.program, sweep.jobs()[0].values)
+    assert plan.world.params["tilt"] == pytest.approx((math.radians(2), math.radians(3)))
+    assert plan.world.params["offset"] == pytest.approx((1.0, -0.5))
+    with pytest.raises(CtlError, match="`tilt` has 2 numbers: vary `tilt.x` or `tilt.y`"):
+        build_sweep(str(PROGRAMS / "insertion3d.ctl"), ["tilt=1deg"])

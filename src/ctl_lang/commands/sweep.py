@@ -49,8 +49,9 @@ def register(subparsers) -> None:
     p.add_argument("--resume", action="store_true",
                    help="keep the rows of DIR/sweep.csv and run only the missing ones")
     p.add_argument("--task", metavar="T", help="run only task T (with its default arguments)")
-    p.add_argument("--backend", default="pymunk", metavar="NAME",
-                   help="backend to run against (default pymunk), as for ctl run")
+    p.add_argument("--backend", default=None, metavar="NAME",
+                   help="backend to run against, as for ctl run (default: pymunk for planar "
+                        "programs, mujoco for spatial ones)")
     p.add_argument("--max-time", type=float, metavar="S",
                    help="safe stop a run that goes beyond S seconds of simulated time")
     p.add_argument("--no-figure", action="store_true", help="skip sweep.png")

@@ -21,7 +21,7 @@ __all__ = ["build_sweep", "build_from_text"]
 
 
 def build_sweep(path: str, vary: Sequence[str] = (), sample: Sequence[str] = (), *, runs: Optional[int] = None,
-                seeds: int = 1, seed: int = 0, task: Optional[str] = None, backend: str = "pymunk",
+                seeds: int = 1, seed: int = 0, task: Optional[str] = None, backend: Optional[str] = None,
                 max_time: Optional[float] = None) -> Sweep:
     """The sweep ``ctl sweep PATH --vary ... --sample ...`` describes, checked."""
     from ..commands.common import read_program
@@ -32,7 +32,7 @@ def build_sweep(path: str, vary: Sequence[str] = (), sample: Sequence[str] = (),
 
 def build_from_text(text: str, path: str, vary: Sequence[str] = (), sample: Sequence[str] = (), *,
                     runs: Optional[int] = None, seeds: int = 1, seed: int = 0, task: Optional[str] = None,
-                    backend: str = "pymunk", max_time: Optional[float] = None) -> Sweep:
+                    backend: Optional[str] = None, max_time: Optional[float] = None) -> Sweep:
     from ..check import check
     from ..compiler import lower
     from ..syntax import parse
@@ -52,6 +52,8 @@ def build_from_text(text: str, path: str, vary: Sequence[str] = (), sample: Sequ
                                       file=USAGE_FILE, hint="give each parameter once"))
         seen[key] = given.text
     targets = {g.target.name: (g.target, g.unit) for g in [*axes, *samples]}
+    if backend is None:  # the built-in simulator of the program's space, as ctl run picks it
+        backend = "mujoco" if getattr(checked, "space", "planar") == "spatial" else "pymunk"
     program = ProgramSpec(text, path, targets, tuple(checked.directions), task, backend, max_time,
                           moves=len(nominal.sequence))
     return Sweep(program, axes, samples, runs or 1, seeds, seed)

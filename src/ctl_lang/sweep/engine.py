@@ -51,7 +51,7 @@ class ProgramSpec:
     targets: dict[str, tuple[Target, Optional[str]]]
     directions: tuple[str, ...]
     task: Optional[str] = None
-    backend: str = "pymunk"
+    backend: str = "pymunk"  # "mujoco" for a spatial program unless given (as ctl run)
     max_time: Optional[float] = None
     moves: int = 0  # moves in the nominal sequence: the per-move columns
 
@@ -161,13 +161,8 @@ def _parsed(text: str, path: str):
 
 
 @functools.lru_cache(maxsize=8)
-def _backend_factory(name: str) -> Callable[[], Any]:
-    """The backend's constructor, found once per process (an entry-point scan costs ms)."""
-    import importlib
-
-    if ":" in name:
-        module_name, _, attr = name.partition(":")
-        return getattr(importlib.import_module(module_name), attr)
+def _installed_backend(name: str) -> Callable[[], Any]:
+    """The constructor of an installed backend, found once per process (a scan costs ms)."""
     from importlib.metadata import entry_points
 
     from ..backends.base import GROUP, load_backend
@@ -176,7 +171,24 @@ def _backend_factory(name: str) -> Callable[[], Any]:
     return found[0].load() if found else functools.partial(load_backend, name)
 
 
-def compile_job(program: ProgramSpec, values: Iterable[tuple[str, float]]):
+def _new_backend(program: ProgramSpec):
+    """A fresh backend for one run, found as ``ctl run --backend`` finds it."""
+    if ":" in program.backend:  # module:factory, looked up in the program's folder first
+        from ..commands.run import _backend
+
+        return _backend(program.backend, os.path.dirname(os.path.abspath(program.path)))
+    return _installed_backend(program.backend)()
+
+
+def _robot_model(backend):
+    """The backend's own robot model, which the compiler then designs with (as ``ctl run``)."""
+    model = getattr(backend, "robot_model", None)
+    if callable(model):
+        model = model()
+    return dict(model) if model else None
+
+
+def compile_job(program: ProgramSpec, values: Iterable[tuple[str, float]], robot_model=None):
     """The TaskPlan of one run: the program with ``values`` in its syntax tree, checked, lowered."""
     from ..check import check
     from ..compiler import lower
@@ -184,7 +196,10 @@ def compile_job(program: ProgramSpec, values: Iterable[tuple[str, float]]):
     tree = _parsed(program.text, program.path)
     nodes = {program.targets[name][0]: literal(value, program.targets[name][1]) for name, value in values}
     tree = apply_values(tree, nodes, program.directions)
-    return lower(check(tree, program.text, program.path), {}, task=program.task)
+    checked = check(tree, program.text, program.path)
+    if robot_model:
+        return lower(checked, {}, task=program.task, robot_model=robot_model)
+    return lower(checked, {}, task=program.task)
 
 
 def run_job(program: ProgramSpec, job: Job) -> dict:
@@ -201,8 +216,8 @@ def run_job(program: ProgramSpec, job: Job) -> dict:
                  "seed": job.seed, **dict(job.values)}
     backend = None
     try:
-        plan = compile_job(program, job.values)
-        backend = _backend_factory(program.backend)()
+        backend = _new_backend(program)  # first: a backend may bring the robot model to design with
+        plan = compile_job(program, job.values, _robot_model(backend))
         base_dir = os.path.dirname(os.path.abspath(program.path))
         # watchdog off: a slow tick on a loaded machine must not change a row
         result = execute(plan, backend, seed=job.seed, base_dir=base_dir, watchdog=0,

@@ -6,7 +6,8 @@ Three kinds of parameter, named as on the command line:
 * a program ``param`` by its name (``speed``);
 * a parameter of the world statement by its name (``tilt``, ``friction``), or ``world.NAME``
   when a param of the same name hides it (a bare name means the param: the program's own name
-  wins, and the world statement usually reads it anyway);
+  wins, and the world statement usually reads it anyway); one number of a tuple parameter of a
+  spatial world as ``NAME.x`` / ``NAME.y`` (``tilt.x`` of ``tilt = (2 deg, -1.5 deg)``);
 * a robot setting as ``robot.NAME``: ``robot.compliance`` (every translation),
   ``robot.compliance.x`` (one direction), ``robot.omega``, ``robot.zeta``, ``robot.rate``,
   ``robot.noise``, ``robot.resolution``, ``robot.limit_force`` ... (the checker's robot table).
@@ -31,6 +32,7 @@ __all__ = ["Target", "Variables", "variables_of", "apply_values", "USAGE_FILE"]
 
 USAGE_FILE = "<command line>"
 
+_COMPONENTS = ("x", "y", "z")  # names of the components of a tuple world parameter
 # Robot table keys (ctl_lang.check.ROBOT) that are not a plain `NAME value` setting.
 _POSITION_LOOP = ("omega", "zeta")
 _LIMIT_PREFIX = "limit "
@@ -52,6 +54,7 @@ class Target:
     what: str  # "an angle in rad or deg", for messages
     positive: bool = False
     nonnegative: bool = False
+    component: Optional[tuple[int, int]] = None  # (index, size) of one number of a tuple parameter
 
     def dim_text(self) -> str:
         return self.what or " or ".join(describe(d) for d in self.dims)
@@ -70,8 +73,12 @@ class Variables:
         target = self.targets.get(name)
         if target is not None:
             return target
+        parts = [n for n in self.targets if n.startswith(name + ".") and self.targets[n].component]
         close = difflib.get_close_matches(name, list(self.targets), n=1)
-        hint = f"did you mean `{close[0]}`? " if close else ""
+        if parts:  # a tuple parameter: one number at a time
+            hint = f"`{name}` has {len(parts)} numbers: vary " + " or ".join(f"`{n}`" for n in parts) + "; "
+        else:
+            hint = f"did you mean `{close[0]}`? " if close else ""
         raise CtlError(Diagnostic(f"`{name}` is not a parameter this program can vary",
                                   file=USAGE_FILE, hint=hint + "may vary: " + self.listing()))
 
@@ -100,11 +107,15 @@ def variables_of(checked) -> Variables:
         world_table = {k: _want_of(spec.dim) for k, spec in file_table.items() if spec.size == 1}
     sizes = {k: spec.size for k, spec in WORLD_PARAMS.get(checked.world, {}).items()}
     for key, want in world_table.items():
-        if sizes.get(key, 1) != 1:
-            continue  # tuple-valued (spatial) parameters are not swept one number at a time
-        target = Target(key, "world", key, want.dims, want.what, want.positive, want.nonnegative)
-        targets[f"world.{key}"] = replace(target, name=f"world.{key}")
-        targets.setdefault(key, target)  # a param of the same name wins the bare name
+        size = sizes.get(key, 1)
+        # a tuple parameter (`tilt = (2 deg, -1 deg)`) varies one component at a time: tilt.x, tilt.y
+        names = [(key, key, None)] if size == 1 else \
+            [(f"{key}.{axis}", f"{key}.{axis}", (i, size)) for i, axis in enumerate(_COMPONENTS[:size])]
+        for name, target_key, component in names:
+            target = Target(name, "world", target_key, want.dims, want.what, want.positive, want.nonnegative,
+                            component)
+            targets[f"world.{name}"] = replace(target, name=f"world.{name}")
+            targets.setdefault(name, target)  # a param of the same name wins the bare name
     for key, want in ROBOT.items():
         if key == "compliance rotation":
             continue
@@ -135,8 +146,16 @@ def apply_values(program: ast.Program, values: Mapping[Target, ast.Node],
     """
     statements = list(program.statements)
     by_kind: dict[str, dict[str, ast.Node]] = {"param": {}, "world": {}, "robot": {}}
+    components: dict[str, dict[int, ast.Node]] = {}
+    sizes: dict[str, int] = {}
     for target, node in values.items():
-        by_kind[target.kind][target.key] = node
+        if target.component is not None:
+            index, sizes[_base(target.key)] = target.component
+            components.setdefault(_base(target.key), {})[index] = node
+        else:
+            by_kind[target.kind][target.key] = node
+    for key, parts in components.items():  # after the program's own tuple: see _set_world
+        by_kind["world"][key] = _TupleParts(parts, sizes[key])
     if by_kind["param"]:
         statements = [_set_param(s, by_kind["param"]) for s in statements]
     if by_kind["world"]:
@@ -152,11 +171,45 @@ def _set_param(statement, values: Mapping[str, ast.Node]):
     return statement
 
 
-def _set_kwargs(kwargs: tuple[ast.Kwarg, ...], values: Mapping[str, ast.Node]) -> tuple[ast.Kwarg, ...]:
+def _base(key: str) -> str:
+    return key.split(".", 1)[0]
+
+
+@dataclass(frozen=True)
+class _TupleParts:
+    """Some components of a tuple world parameter; the others keep the program's values."""
+
+    parts: dict
+    size: int
+
+    def over(self, written: Optional[ast.Node]) -> ast.Tuple:
+        if isinstance(written, ast.Tuple):
+            items = list(written.items)
+        else:  # one value stands for (value, 0, ...), as in the world statement
+            items = [written] if written is not None else []
+        unit_of = next(iter(self.parts.values()))
+        zero = _zero_like(unit_of)
+        items += [zero] * (self.size - len(items))
+        for index, node in self.parts.items():
+            items[index] = node
+        return ast.Tuple(tuple(items))
+
+
+def _zero_like(node: ast.Node) -> ast.Node:
+    """0 in the unit of the literal ``node`` (a Quantity, or its negation)."""
+    quantity = node.operand if isinstance(node, ast.Neg) else node
+    return ast.Quantity(0.0, getattr(quantity, "unit", None), "0")
+
+
+def _set_kwargs(kwargs: tuple[ast.Kwarg, ...], values: Mapping) -> tuple[ast.Kwarg, ...]:
     """Keyword arguments with ``values`` replacing (or added after) the written ones."""
-    out = [replace(kw, value=values[kw.name]) if kw.name in values else kw for kw in kwargs]
+    def value(name, written=None):
+        given = values[name]
+        return given.over(written) if isinstance(given, _TupleParts) else given
+
+    out = [replace(kw, value=value(kw.name, kw.value)) if kw.name in values else kw for kw in kwargs]
     written = {kw.name for kw in kwargs}
-    out += [ast.Kwarg(name, node) for name, node in values.items() if name not in written]
+    out += [ast.Kwarg(name, value(name)) for name in values if name not in written]
     return tuple(out)
 
 
