@@ -3,8 +3,9 @@
 
 * Force steps: for 21 loop configurations (compliance 0.1-1 mm/N, rate 25-250 Hz, I and PI at
   0.5-4x the design rule, the designed state feedback, two position loops; the damper changed,
-  the delay or a resolution set in some) the compiler's 90 % rise, overshoot and 2 % settling are compared with a step simulated in the
-  pymunk world with the runtime's own laws: within 10 %. At 0.95x and 1.05x of the compiler's
+  the delay or a resolution set in some) the compiler's 90 % rise, overshoot and 2 % settling
+  are compared with a step simulated in the pymunk world with the runtime's own laws: within
+  10 %. At 0.95x and 1.05x of the compiler's
   stability boundary the simulated loop decays and grows, as the compiler says.
 * Contour: the modelled arc error against contour runs for r 40, 80, 120 mm at 10 and 20 mm/s,
   convex and concave: within 5 %; predicted contact loss against the run for tracking gains
