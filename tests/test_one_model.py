@@ -320,3 +320,19 @@ def test_a_lost_contact_warning_names_a_speed_that_keeps_it():
     plan, result, _, least = _contour_run(80, 0.95 * kept, 0.1)
     assert result.outcome == "done" and least > 0.5
     assert not plan.sequence[1].predictions["contour"]["contact_lost"]
+
+
+def test_ctl_run_applies_the_declared_delay_as_the_compiler_models_it():
+    # the executor takes the delay from the plan: a force step through execute() as predicted
+    text = STEP_PROGRAM.format(omega=11, zeta=0.75, c=0.32, rate=50, extra="delay 20 ms", force=5,
+                               law="PI").replace("until time > 1 s", "until time > 3 s")
+    plan = compile_program(text, "step.ctl")
+    assert plan.robot.delay == 1
+    p = plan.sequence[0].directions["y"].predictions
+    trace = execute(plan, PymunkBackend()).trace
+    rise, overshoot, settling = _metrics([f / 5.0 for f in trace["fy"]], plan.robot.period)
+    assert rise == pytest.approx(p["rise_time_90"], rel=0.10)
+    assert overshoot == pytest.approx(p["overshoot"], rel=0.10, abs=0.005)
+    assert settling == pytest.approx(p["settling_time_2"], rel=0.10, abs=0.0201)
+    # without the delay the same law is faster and overshoots less: the delay is really there
+    assert p["overshoot"] > _compile(("PI", 1.0, 0.32, 50, A, "")).sequence[0].directions["y"].predictions["overshoot"]
