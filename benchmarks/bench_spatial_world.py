@@ -9,7 +9,9 @@ Prints, for hand-written loops of ``reset`` / ``read`` / ``command`` / ``step``:
 - ``wall3d``: a 5 N press held for 60 s, its real-time factor;
 - the cost of one period split into the backend's own Python and MuJoCo's steps.
 
-Not a test: the figures vary with the machine and its load. Run:
+Real-time factors are given per wall-clock second and per CPU second of this process (the
+second is less sensitive to other jobs sharing the machine). Not a test: the figures vary with
+the machine and its load. Run:
 ``.venv/bin/python benchmarks/bench_spatial_world.py [--fast]``.
 """
 
@@ -44,7 +46,7 @@ def follow_contour(speed: float) -> dict:
     edge = contour(gap=5.0)
     n = np.array([0.0, 1.0])
     samples = []  # (arc length s along the edge, |F_xy|, fz)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     s_edge = 0.0
     while s_edge < edge.length - 5.0 and b.read().t < 2.0 * edge.length / speed:
         st = b.read()
@@ -59,8 +61,8 @@ def follow_contour(speed: float) -> dict:
         st = b.read()
         s_edge, _ = edge.nearest((st.pose.x, st.pose.y))
         samples.append((s_edge, math.hypot(st.wrench.fx, st.wrench.fy), st.wrench.fz))
-    wall = time.perf_counter() - t0
-    return {"wall": wall, "sim": b.read().t, "samples": np.array(samples), "edge": edge}
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"wall": wall, "cpu": cpu, "sim": b.read().t, "samples": np.array(samples), "edge": edge}
 
 
 def piece_table(run: dict) -> list[str]:
@@ -80,15 +82,15 @@ def piece_table(run: dict) -> list[str]:
     return lines
 
 
-def press_wall(seconds: float = 60.0) -> tuple[float, float]:
+def press_wall(seconds: float = 60.0) -> tuple[float, float, float]:
     b = backend("wall3d")
     ticks = int(seconds / b.period)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(ticks):
         st = b.read()
         b.command(Twist6(0.0, 0.0, GAIN * (5.0 - st.wrench.fz)))
         b.step()
-    return time.perf_counter() - t0, b.read().t
+    return time.perf_counter() - t0, time.process_time() - c0, b.read().t
 
 
 def period_split(world: str = "contour3d", periods: int = 400, repeats: int = 5) -> tuple[float, float]:
@@ -123,11 +125,12 @@ def main() -> None:
         s_end = run["samples"][-1, 0]
         lost = int(np.sum(run["samples"][:, 1] < 0.5))
         print(f"contour3d at {speed:g} mm/s: {run['sim']:.1f} s simulated in {run['wall']:.2f} s: "
-              f"{run['sim'] / run['wall']:.0f}x real time; reached s = {s_end:.0f} mm; "
-              f"readings below 0.5 N: {lost}")
+              f"{run['sim'] / run['wall']:.0f}x real time ({run['sim'] / run['cpu']:.0f}x per CPU second of "
+              f"this process); reached s = {s_end:.0f} mm; readings below 0.5 N (the approach): {lost}")
         print("\n".join(piece_table(run)))
-    wall, sim = press_wall()
-    print(f"wall3d 5 N press: {sim:.0f} s simulated in {wall:.2f} s: {sim / wall:.0f}x real time")
+    wall, cpu, sim = press_wall()
+    print(f"wall3d 5 N press: {sim:.0f} s simulated in {wall:.2f} s: {sim / wall:.0f}x real time "
+          f"({sim / cpu:.0f}x per CPU second)")
     for world in ("contour3d", "wall3d"):
         whole, bare = period_split(world)
         print(f"one 100 Hz period of {world} (best of 5): {whole:.0f} us, of which MuJoCo's 10 steps "

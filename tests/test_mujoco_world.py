@@ -135,6 +135,16 @@ def test_flange_rotation_follows_h_of_s(axis):
     assert max(abs(v) for v in states[-1].pose[:3]) < 1e-3
 
 
+def test_angles_turn_past_half_a_turn_continuously():
+    backend = make(params={"gap": 200.0})
+    states = run(backend, Twist6(wz=1.0), 250)  # 5 s at 1 rad/s about z
+    az = np.array([s.pose.az for s in states])
+    assert np.all(np.diff(az) > 0) and az[-1] > math.pi + 1.0
+    assert states[-1].commanded.az == pytest.approx(5.0, abs=1e-9)  # the setpoint: exactly T·w per tick
+    # h(s) lags a ramp by 2ζ/wp; the setpoint, stepped at each period's start, leads it by T/2
+    assert states[-1].pose.az == pytest.approx(5.0 - 2 * 0.75 / 11.0 + backend.period / 2, abs=1e-3)
+
+
 # ---- the compliant wrist and its sensor ----------------------------------------------------------
 
 def push_tool(backend, wrench):

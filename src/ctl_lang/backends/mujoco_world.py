@@ -787,6 +787,14 @@ def _solve_rows(rows: list[list[float]], b) -> tuple[float, float, float]:
 
 def _angles(R, previous: tuple[float, float, float]) -> tuple[float, float, float]:
     """Pose6's fixed-axis angles of a row-major rotation, each unwrapped next to ``previous``."""
+    ax = math.atan2(R[7], R[8])
     ay = math.asin(max(-1.0, min(1.0, -R[6])))
-    new = (math.atan2(R[7], R[8]), ay, math.atan2(R[3], R[0]))
-    return tuple(_unwrap(a, b) for a, b in zip(new, previous))  # type: ignore[return-value]
+    az = math.atan2(R[3], R[0])
+    px, py, pz = previous
+    if abs(ax - px) > math.pi:  # rare: only then the 2 pi unwrapping
+        ax = _unwrap(ax, px)
+    if abs(ay - py) > math.pi:
+        ay = _unwrap(ay, py)
+    if abs(az - pz) > math.pi:
+        az = _unwrap(az, pz)
+    return ax, ay, az
