@@ -187,3 +187,104 @@ def test_mutated_generated_programs_raise_only_ctl_errors(tree, data):
     text = format_program(tree)
     _front_end(text)  # a generated tree need not make sense: it may be rejected, never crash
     _front_end(_mutate(text, data))
+
+
+# ---- hostile inputs (issue 11): edge values, extreme magnitudes, deep nesting, glued keywords,
+# odd files. Each may be rejected, never with anything but a CtlError — through the compiler too,
+# where the crashes were (a rate of 1e5 Hz divided by zero in lowering).
+
+from ctl_lang.commands.common import decode_program  # noqa: E402
+from ctl_lang.compiler import lower  # noqa: E402
+from ctl_lang.errors import CtlSyntaxError  # noqa: E402
+
+HOSTILE_NUMBERS = ["0", "0.0", "1e308", "1.7976931348623157e308", "1e309", "1e999", "1e-320", "4.9e-324",
+                   "1e-30", "1e30", "1e200", "123456789012345678901234567890", "00000.0000001", "1e-6",
+                   "90000", "1e5"]
+
+
+def _compile_end(text: str) -> None:
+    """Parse, check and lower ``text``: a CtlError (rendered, with records) or a plan, nothing else."""
+    try:
+        checked = check(parse(text, "h.ctl"), text, "h.ctl")
+        lower(checked)
+    except CtlError as exc:
+        assert exc.render(text) and exc.records()
+
+
+HOSTILE_LINES = [
+    "robot {{ rate {n} Hz }}", "robot {{ compliance {n} mm/N }}", "robot {{ position_loop omega = {n} rad/s }}",
+    "robot {{ position_loop omega = 11 rad/s, zeta = {n} }}", "robot {{ limit force {n} N }}",
+    "robot {{ noise {n} N  resolution {n} mm }}", "param p = {n} N / ({n} N - {n} N)",
+    "param p = sin({n} * {n}) * 1 N", "param p = {n} mm/s * {n} * {n}",
+]
+_NUMBER_TOKEN = re.compile(r"(?<![\w.])(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+@settings(max_examples=800, **FAST)
+@given(st.sampled_from(SEEDS), st.data())
+def test_programs_with_hostile_numbers_fail_cleanly(seed, data):
+    numbers = list(_NUMBER_TOKEN.finditer(seed))
+    text = seed
+    for m in sorted(data.draw(st.lists(st.sampled_from(numbers), min_size=1, max_size=4, unique_by=lambda m: m.start())),
+                    key=lambda m: -m.start()):
+        text = text[:m.start()] + data.draw(st.sampled_from(HOSTILE_NUMBERS)) + text[m.end():]
+    _compile_end(text)
+
+
+@settings(max_examples=800, **FAST)
+@given(st.sampled_from(SEEDS), st.sampled_from(HOSTILE_LINES), st.sampled_from(HOSTILE_NUMBERS))
+def test_hostile_robot_settings_and_params_fail_cleanly(seed, line, number):
+    text = re.sub(r"(?m)^robot \{.*?^\}\n", "", seed, flags=re.S) if line.startswith("robot") else seed
+    world_end = text.index("\n", text.index("world")) + 1 if "world" in text else 0
+    _compile_end(text[:world_end] + line.format(n=number) + "\n" + text[world_end:])
+
+
+@settings(max_examples=300, **FAST)
+@given(st.integers(1, 400), st.sampled_from(["({})", "-{}", "abs({})", "min({}, 1 N)"]),
+       st.sampled_from(["param p = {}\n", "world wall\nframe f {{ origin at tool }}\n"
+                        "move compliantly in f {{ x: velocity 0 mm/s y: force {} az: velocity 0 rad/s }} until time > 1 s\n"]))
+def test_deep_nesting_fails_cleanly(depth, wrap, place):
+    inner = "1 N"
+    for _ in range(depth):
+        inner = wrap.format(inner)
+    _compile_end(place.format(inner))
+
+
+GLUE = re.compile(r"\b(world|robot|param|frame|task|run|move|limit|until|using|origin|orientation)([ \t]+)(?=[A-Za-z_])")
+
+
+STATEMENT_KEYWORDS = ["world", "robot", "param", "frame", "task", "run", "move"]
+
+
+@settings(max_examples=1000, **FAST)
+@given(st.sampled_from(SEEDS), st.data())
+def test_glued_keywords_are_syntax_errors(seed, data):
+    spots = [m for m in GLUE.finditer(seed)  # outside comments
+             if "#" not in seed[seed.rfind("\n", 0, m.start()) + 1:m.start()]]
+    if data.draw(st.booleans()):
+        m = data.draw(st.sampled_from(spots))
+        text = seed[:m.start(2)] + seed[m.end(2):]  # `task go` -> `taskgo`
+    else:  # a new statement whose keyword runs into a name: `paramspeed = 1 N`, `rungo`
+        keyword = data.draw(st.sampled_from(STATEMENT_KEYWORDS))
+        name = data.draw(st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,8}", fullmatch=True))
+        tail = data.draw(st.sampled_from(["", " = 1 N", " { }", "(1 N)", " compliantly in f { }"]))
+        text = seed + f"\n{keyword}{name}{tail}\n"
+    try:
+        parse(text, "g.ctl")
+    except CtlSyntaxError as exc:
+        assert exc.diagnostics[0].line >= 1
+    else:
+        raise AssertionError(f"accepted a glued keyword in {text[-60:]!r}")
+
+
+@settings(max_examples=2000, **FAST)
+@given(st.one_of(st.binary(max_size=400),
+                 st.builds(lambda s, b, i: s.encode()[:i] + b + s.encode()[i:], st.sampled_from(SEEDS),
+                           st.binary(min_size=1, max_size=8), st.integers(0, 2000)),
+                 st.builds(lambda s: b"\xef\xbb\xbf" + s.encode(), st.sampled_from(SEEDS))))
+def test_any_bytes_as_a_program_fail_cleanly(data):
+    try:
+        text = decode_program(data, "b.ctl")
+        check(parse(text, "b.ctl"), text, "b.ctl")
+    except CtlError as exc:
+        assert exc.render() and exc.records()

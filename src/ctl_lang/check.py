@@ -69,22 +69,25 @@ class Want(NamedTuple):
     high: Optional[float] = None
 
 
-FORCE = Want((U.FORCE,), "a force in N", "N")
-TORQUE = Want((U.TORQUE,), "a torque in N*mm", "N*mm")
-VELOCITY = Want((U.VELOCITY,), "a velocity in mm/s", "mm/s")
-ANGULAR_VELOCITY = Want((U.ANGULAR_VELOCITY,), "an angular velocity in rad/s", "rad/s")
-LENGTH = Want((U.LENGTH,), "a length in mm", "mm")
-ANGLE = Want((U.ANGLE,), "an angle in rad or deg", "deg")
-DURATION = Want((U.TIME,), "a duration in s", "s", positive=True)
+# `high` bounds the magnitude of every value of a kind (a signed one within ±high): far beyond
+# any robot, and far below where the compiler's models overflow (a force of 1e308 N, a gain of
+# 1e308 /s made the contour prediction fail with a math domain error).
+FORCE = Want((U.FORCE,), "a force in N", "N", high=1e6)
+TORQUE = Want((U.TORQUE,), "a torque in N*mm", "N*mm", high=1e9)
+VELOCITY = Want((U.VELOCITY,), "a velocity in mm/s", "mm/s", high=1e5)
+ANGULAR_VELOCITY = Want((U.ANGULAR_VELOCITY,), "an angular velocity in rad/s", "rad/s", high=1e3)
+LENGTH = Want((U.LENGTH,), "a length in mm", "mm", high=1e7)
+ANGLE = Want((U.ANGLE,), "an angle in rad or deg", "deg", high=1e4)
+DURATION = Want((U.TIME,), "a duration in s", "s", positive=True, high=1e9)
 PLAIN = Want((U.DIMENSIONLESS,), "a plain number", "")
-GAIN_RATE = Want((U.RATE, U.ANGULAR_VELOCITY), "a rate in 1/s", "/s", positive=True)
+GAIN_RATE = Want((U.RATE, U.ANGULAR_VELOCITY), "a rate in 1/s", "/s", positive=True, high=1e4)
 PERCENT = Want((U.DIMENSIONLESS,), "a percentage", "%", positive=True, percent=True)
 
 # Gains of each control law (DESIGN.md §4). With no gains a law is designed by the compiler;
 # `speed` scales the designed gains and so cannot be combined with explicit ones.
 LAWS: dict[str, dict[str, Want]] = {
     "I": {"ki": GAIN_RATE, "speed": PERCENT},
-    "PI": {"kp": PLAIN._replace(what="a plain number", positive=True), "ki": GAIN_RATE,
+    "PI": {"kp": PLAIN._replace(what="a plain number", positive=True, high=1e3), "ki": GAIN_RATE,
            "speed": PERCENT},
     "state_feedback": {"speed": PERCENT},
 }
@@ -386,7 +389,7 @@ class _Checker:
         if dim is None:
             return None
         if ramp:
-            self._ramp_durations(expr, scope)
+            self._ramp_arguments(expr, want, scope, place)
         if dim not in want.dims or (want.percent and not _is_percent(expr, scope)):
             self._mismatch(expr, want, dim, context_hint, place)
             return None
@@ -395,8 +398,14 @@ class _Checker:
             self._range(expr, want, value, place)
         return value
 
-    def _ramp_durations(self, expr: ast.Node, scope) -> None:
-        """A `ramp` must last a positive time (a negative one used to act as a step)."""
+    def _ramp_arguments(self, expr: ast.Node, want: Want, scope, place: str) -> None:
+        """A `ramp` must last a positive time (a negative one used to act as a step), and a ramp
+        that is the whole value goes between values in the range of its place."""
+        if isinstance(expr, ast.Call) and expr.func == "ramp" and len(expr.args) == 3:
+            for end in expr.args[:2]:
+                value = _quiet_value(end, scope)
+                if value is not None and want.high is not None:
+                    self._range(end, want, Value(value, want.dims[0]), f"an end of the ramp of {place}")
         for node in ast.walk(expr):
             if isinstance(node, ast.Call) and node.func == "ramp" and len(node.args) == 3:
                 length = _quiet_value(node.args[2], scope)
@@ -505,11 +514,13 @@ class _Checker:
             self.error(expr, f"{place} must be positive, got {shown}", code="range")
         elif want.nonnegative and m < 0:
             self.error(expr, f"{place} cannot be negative, got {shown}", code="range")
-        elif (want.low is not None and m < want.low) or (want.high is not None and m > want.high):
-            low = 0.0 if want.low is None else want.low
-            unit = want.unit or ""
-            self.error(expr, f"{place} must be between {low:g} and {want.high:g} {unit}".rstrip()
-                       + f", got {shown}",
+        elif want.high is not None and not _within(m, want):
+            unit = f" {want.unit}" if want.unit else ""
+            if _signed(want):
+                bounds = f"within ±{want.high:g}{unit}"
+            else:
+                bounds = f"between {0.0 if want.low is None else want.low:g} and {want.high:g}{unit}"
+            self.error(expr, f"{place} must be {bounds}, got {shown}",
                        "values outside this range are not physical for a robot and make the "
                        "control design or the simulation meaningless", code="range")
 
@@ -1100,6 +1111,17 @@ class _Checker:
 def _head(node: ast.Node, keyword: str) -> tuple[int, int, int]:
     """The place of the keyword that opens ``node`` (carets under `move`, not the whole move)."""
     return (node.span.line, node.span.col, node.span.col + len(keyword))
+
+
+def _signed(want: Want) -> bool:
+    """A kind whose values may be negative and whose range is ±high."""
+    return want.low is None and not want.positive and not want.nonnegative
+
+
+def _within(m: float, want: Want) -> bool:
+    if _signed(want):
+        return abs(m) <= want.high
+    return (want.low is None or m >= want.low) and m <= want.high
 
 
 def _is_percent(expr: ast.Node, scope) -> bool:
