@@ -385,9 +385,14 @@ def gain_margin(law_type: str, gains, model: LoopModel, iterations: int = 36) ->
     """The factor λ on all gains at which the loop becomes unstable (bisection from below; 36
     halvings: within 2e-11 of the bracket, far below the 4 decimals the plan shows)."""
     gains = tuple(gains)
+    # one input, one output, every gain scaled together: the closed loop's characteristic
+    # polynomial is affine in the scale, a(z) + λ·b(z) (the controller's states do not depend
+    # on the gains, its outputs do linearly), so two polynomials serve the whole bisection
+    a = _charpoly(_closed_loop(law_type, tuple(0.0 for _ in gains), model))
+    b = [x - y for x, y in zip(_charpoly(_closed_loop(law_type, gains, model)), a)]
 
     def ok(scale):
-        return _stable(law_type, tuple(g * scale for g in gains), model)
+        return _schur_stable([x + scale * y for x, y in zip(a, b)])
 
     if ok(1.0):
         lo, hi = 1.0, 2.0
