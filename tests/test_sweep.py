@@ -399,3 +399,16 @@ def test_one_component_of_a_tuple_world_parameter():
     assert plan.world.params["offset"] == pytest.approx((1.0, -0.5))
     with pytest.raises(CtlError, match="`tilt` has 2 numbers: vary `tilt.x` or `tilt.y`"):
         build_sweep(str(PROGRAMS / "insertion3d.ctl"), ["tilt=1deg"])
+
+
+def test_a_worker_that_dies_ends_the_sweep_with_its_rows_kept(tmp_path):
+    """A backend that kills its process breaks the pool: the sweep says so, nothing is lost."""
+    (tmp_path / "crashing.py").write_text("import os\n\ndef backend():\n    os._exit(7)\n")
+    program = tmp_path / "p.ctl"
+    program.write_text(INSERTION.read_text())
+    sweep = build_sweep(str(program), ["tilt=0deg,1deg,2deg"], backend="crashing:backend")
+    with open_executor(1) as engine:
+        run = run_sweep(sweep, engine, tmp_path / "out", figure=False)
+    assert run.interrupted and run.failure and "BrokenProcessPool" in run.failure
+    assert read_csv(tmp_path / "out" / "sweep.csv") == []
+    assert json.loads((tmp_path / "out" / "sweep.json").read_text())["failure"] == run.failure

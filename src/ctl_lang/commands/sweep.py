@@ -7,7 +7,8 @@ Builds the sweep (:mod:`ctl_lang.sweep.build`: every name, unit and range checke
 (:mod:`ctl_lang.sweep.session`), prints the summary: success rate with its 95 % interval and the
 count of each fail cause. Writes ``DIR/sweep.csv``, ``sweep.json`` and ``sweep.png``. Exit code
 0 when every run finished (whatever their outcomes), 2 for bad usage or a rejected program, 3
-when the sweep was interrupted (the finished rows are kept; ``--resume`` goes on).
+when the sweep was interrupted or its engine failed (a worker process died): the finished rows
+are kept and ``--resume`` goes on.
 """
 
 from __future__ import annotations
@@ -91,11 +92,13 @@ def handle(args) -> int:
     if args.json:
         print_json({**sweep.to_json(), "summary": run.summary.to_json(), "engine": run.engine,
                     "wall_time": round(run.wall_time, 3), "ran": run.ran, "resumed": run.resumed,
-                    "interrupted": run.interrupted, "files": run.files})
+                    "interrupted": run.interrupted, "failure": run.failure, "files": run.files})
     else:
         sys.stdout.write(format_summary(run))
     if "figure_error" in run.files:
         print(f"warning: could not draw the map: {run.files['figure_error']}", file=sys.stderr)
+    if run.failure:
+        print(f"{args.file}: the engine failed: {run.failure}", file=sys.stderr)
     if run.interrupted:
         print(f"{args.file}: sweep interrupted: {len(run.rows)} of {len(sweep)} runs finished "
               f"({run.ran} in this session), kept in {run.files['csv']}; run the same command "

@@ -38,6 +38,7 @@ class SweepRun:
     wall_time: float  # s of this session
     engine: str
     interrupted: bool = False
+    failure: Optional[str] = None  # why the engine gave up, when it did (the rows so far are kept)
     files: dict[str, str] = field(default_factory=dict)
 
     @property
@@ -72,7 +73,10 @@ def run_sweep(sweep: Sweep, engine: Engine, out: str | Path = ".", *, resume: bo
     todo = [j for j in jobs if j.index not in rows]
     run = SweepRun(sweep, rows, 0, len(rows), 0.0, engine.name)
     started = time.perf_counter()
+    if rows:  # a clean file to append to (a line cut short by a kill is gone)
+        write_rows(csv_path, header, rows.values())
     log = CsvLog(csv_path, header, append=resume)
+    not_done = sum(1 for r in rows.values() if r["outcome"] != "done")
     if progress is not None:
         progress.start(len(jobs), len(rows))
     signals = StopOnSignal()
@@ -85,13 +89,16 @@ def run_sweep(sweep: Sweep, engine: Engine, out: str | Path = ".", *, resume: bo
                     continue  # a run cut short is not a result: it runs again on --resume
                 rows[row["run"]] = row
                 run.ran += 1
+                not_done += row["outcome"] != "done"
                 log.append(row)
                 if progress is not None:
-                    progress.update(len(rows), sum(1 for r in rows.values() if r["outcome"] != "done"))
-            run.interrupted = len(rows) < len(jobs)  # a signal after the last run is no interrupt
+                    progress.update(len(rows), not_done)
     except KeyboardInterrupt:  # a second signal: leave at once with what is written
-        run.interrupted = True
+        pass
+    except Exception as exc:  # the engine itself failed (a worker process died, a lost cluster)
+        run.failure = f"{type(exc).__name__}: {exc}".rstrip(": ")
     finally:
+        run.interrupted = len(rows) < len(jobs)  # a signal after the last run is no interrupt
         log.close()
         run.wall_time = time.perf_counter() - started
     run.files = _write_outputs(run, folder, header, figure)
@@ -126,7 +133,7 @@ def _write_outputs(run: SweepRun, folder: Path, header: list[str], figure: bool)
     write_rows(folder / CSV_NAME, header, run.rows.values())
     files["csv"] = str(folder / CSV_NAME)
     extra = {"engine": run.engine, "wall_time": round(run.wall_time, 3), "ran": run.ran,
-             "resumed": run.resumed, "interrupted": run.interrupted}
+             "resumed": run.resumed, "interrupted": run.interrupted, "failure": run.failure}
     write_json(folder / JSON_NAME, run.sweep.to_json(), run.summary, run.rows.values(), extra)
     files["json"] = str(folder / JSON_NAME)
     if figure and run.rows:
