@@ -336,3 +336,22 @@ def test_ctl_run_applies_the_declared_delay_as_the_compiler_models_it():
     assert settling == pytest.approx(p["settling_time_2"], rel=0.10, abs=0.0201)
     # without the delay the same law is faster and overshoots less: the delay is really there
     assert p["overshoot"] > _compile(("PI", 1.0, 0.32, 50, A, "")).sequence[0].directions["y"].predictions["overshoot"]
+
+
+def test_the_damped_loop_matches_an_independent_transfer_function_model():
+    # the plant from the held setpoint to the reading is (1 + tau*s)*h(s) under a ZOH, times the
+    # accumulator T*z/(z - 1); closed with the PI in error form C(z) = kp*(1 - 1/z)/T + ki
+    signal = pytest.importorskip("scipy.signal")
+    np = pytest.importorskip("numpy")
+    w, z, T, tau, kp, ki = 11.0, 0.75, 0.02, 0.0056, 0.75, 8.3
+    A = np.array([[0.0, 1.0], [-w * w, -2 * z * w]])
+    B = np.array([[0.0], [w * w]])
+    C = np.array([[1.0, tau]])
+    Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, np.zeros((1, 1))), T, method="zoh")
+    num, den = signal.ss2tf(Ad, Bd, Cd, Dd)
+    num = np.trim_zeros(np.squeeze(num), "f")
+    N = np.polymul(np.polymul(num, [T, 0.0]), [kp / T + ki, -kp / T])
+    D = np.polymul(np.polymul(np.squeeze(den), [1, -1]), [1, 0])
+    expected = max(abs(np.roots(np.polyadd(D, N))))
+    model = stability.LoopModel(w, z, T, damping=tau)
+    assert stability.spectral_radius("PI", (kp, ki), model) == pytest.approx(expected, rel=1e-9)
