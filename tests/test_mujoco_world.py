@@ -362,7 +362,7 @@ def test_insertion3d_clearance_holds_the_peg():
 
 BENCH = """<mujoco>
   <worldbody>
-    <geom name="block" type="box" pos="0 0 0.0225" size="0.05 0.05 0.0175"/>
+    <geom name="block" type="box" pos="0 0 0.0225" size="0.05 0.05 0.0175" euler="0 0 30"/>
   </worldbody>
 </mujoco>
 """
@@ -376,6 +376,9 @@ def test_user_mjcf_world(tmp_path):
     st = press(backend, 5.0, 300)
     assert st.wrench.fz == pytest.approx(5.0, abs=0.02)
     assert st.pose.z == pytest.approx(2.5, abs=0.05)  # the block's face 5 mm below the stylus centre
+    # the file keeps MJCF's own angle unit (degrees unless it says otherwise)
+    block = backend.data.geom_xmat[backend.model.geom("block").id]
+    assert block[3] == pytest.approx(math.sin(math.radians(30)))
 
 
 def test_bad_user_worlds_give_clear_errors(tmp_path):

@@ -590,10 +590,8 @@ class MujocoBackend:
         if flag is None:
             flag = ET.SubElement(option, "flag")
         flag.set("multiccd", "enable")
-        compiler = root.find("compiler")
-        if compiler is None:
-            compiler = ET.SubElement(root, "compiler")
-        compiler.set("angle", "radian")
+        if scene.user_root is None:  # a user's file keeps its own angle unit (MJCF's default: degrees)
+            ET.SubElement(root, "compiler", angle="radian")
         default = root.find("default")
         if default is None:
             default = ET.SubElement(root, "default")
