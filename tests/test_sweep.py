@@ -412,3 +412,8 @@ def test_a_worker_that_dies_ends_the_sweep_with_its_rows_kept(tmp_path):
     assert run.interrupted and run.failure and "BrokenProcessPool" in run.failure
     assert read_csv(tmp_path / "out" / "sweep.csv") == []
     assert json.loads((tmp_path / "out" / "sweep.json").read_text())["failure"] == run.failure
+
+
+def test_an_unknown_backend_is_a_usage_error():
+    with pytest.raises(CtlError, match="installed: .*pymunk"):
+        build_sweep(str(INSERTION), ["tilt=1deg"], backend="no_such_backend")

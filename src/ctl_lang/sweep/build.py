@@ -54,9 +54,23 @@ def build_from_text(text: str, path: str, vary: Sequence[str] = (), sample: Sequ
     targets = {g.target.name: (g.target, g.unit) for g in [*axes, *samples]}
     if backend is None:  # the built-in simulator of the program's space, as ctl run picks it
         backend = "mujoco" if getattr(checked, "space", "planar") == "spatial" else "pymunk"
+    _known_backend(backend)
     program = ProgramSpec(text, path, targets, tuple(checked.directions), task, backend, max_time,
                           moves=len(nominal.sequence))
     return Sweep(program, axes, samples, runs or 1, seeds, seed)
+
+
+def _known_backend(name: str) -> None:
+    """An installed backend name (``module:factory`` is looked up by each worker)."""
+    from ..backends.base import available_backends
+
+    if ":" in name:
+        return
+    installed = available_backends()
+    if name not in installed:
+        raise CtlError(Diagnostic(f"--backend {name}: no installed backend of that name", file=USAGE_FILE,
+                                  hint="installed: " + (", ".join(installed) or "none") +
+                                       "; or give module:factory"))
 
 
 def _counts(vary, sample, runs, seeds, seed, max_time) -> None:

@@ -208,6 +208,7 @@ def run_job(program: ProgramSpec, job: Job) -> dict:
     Never raises for a problem of the run itself: a program the values make invalid (an
     unstable design, a negative friction drawn from a normal law) gives outcome ``error``.
     """
+    from ..backends.base import BackendError
     from ..runtime import execute
     from .results import summarise
 
@@ -226,6 +227,8 @@ def run_job(program: ProgramSpec, job: Job) -> dict:
     except CtlError as exc:
         first = exc.diagnostics[0] if exc.diagnostics else Diagnostic(str(exc))
         row.update(outcome="error", cause="rejected", message=first.message)
+    except BackendError as exc:  # the backend could not start or build the world
+        row.update(outcome="error", cause="backend error", message=str(exc))
     except Exception as exc:  # a bug of ours or of a backend: the row says so, the sweep goes on
         row.update(outcome="error", cause="internal error", message=f"{type(exc).__name__}: {exc}")
     finally:
