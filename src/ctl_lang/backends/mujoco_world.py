@@ -95,13 +95,14 @@ __all__ = ["MujocoBackend", "FlangeDriver", "PointDriver", "load_driver", "DEFAU
 
 MM = 1e-3
 CONE = "elliptic"
-# contact impedance (solimp dmax), measured in docs/mujoco.md: with the default wrist a
-# frictionless contact is 76x stiffer than the wrist, a frictional one 36x. Stiffer contacts
-# chatter: MuJoCo's convex soft contacts push sliding surfaces apart in proportion to friction x
-# slip velocity, and a light tool on the concave arc's facets loses and regains touch.
+# contact impedance (solimp dmax), measured in docs/mujoco.md: with any wrist a frictionless
+# contact is 76x stiffer than the wrist, a frictional one 38x. Stiffer contacts chatter: MuJoCo's
+# convex soft contacts push sliding surfaces apart in proportion to friction x slip velocity, and
+# the light tool then loses and regains touch every few steps.
 FRICTIONLESS_DMAX = 0.95
 FRICTION_DMAX = 0.9
-DEFAULT_DAMPING = 0.7  # fraction of critical of the wrist's stiffest axis, for a plan without `damping`
+# a plan without `damping` gets tau = 2·0.7/tool_frequency: 0.7 of critical for the stiffest axis
+DEFAULT_DAMPING = 0.7
 _TRANSLATIONS = ("x", "y", "z")
 _ROTATIONS = ("ax", "ay", "az")
 _DEFAULT_COMPLIANCE = {"x": 0.32, "y": 0.32, "z": 0.32, "ax": 1e-4, "ay": 1e-4, "az": 1e-4}
@@ -362,7 +363,10 @@ class MujocoBackend:
         from ..compiler.plan import RobotPlan
         robot = options.robot if options.robot is not None else RobotPlan()
         extra = options.extra or {}
-        opts = {k: float(extra.get(k, v)) for k, v in self._defaults.items()}
+        try:
+            opts = {k: float(extra.get(k, v)) for k, v in self._defaults.items()}
+        except (TypeError, ValueError) as exc:
+            raise BackendError(f"a MuJoCo backend option must be a number: {exc}") from None
         self._configure(robot, opts)
         self.scene = build_scene(options.world, options.base_dir)
         self.driver = load_driver(robot)
