@@ -19,17 +19,20 @@ __all__ = ["register", "handle", "format_summary"]
 
 
 def register(subparsers) -> None:
+    import argparse
+
     p = subparsers.add_parser(
         "sweep", help="run a program many times over its tolerances: a success map",
-        description="Run one program many times: a grid (--vary) or Monte-Carlo sample (--sample) "
-                    "over world parameters (tilt, offset, friction, ...), robot settings "
-                    "(robot.compliance, robot.noise, ...) and the program's params. Writes "
-                    "sweep.csv (one row per run), sweep.json and the map sweep.png; prints the "
-                    "success rate and the count of each fail cause.",
-        epilog="examples: ctl sweep programs/insertion.ctl --vary tilt=-4deg..4deg:9 --vary offset=0mm..2mm:5\n"
-               "          ctl sweep programs/insertion.ctl --sample friction=normal(0.1,0.03) --runs 200\n"
-               "exit codes: 0 every run finished, 2 bad usage or program, 3 interrupted",
-        formatter_class=_raw_epilog())
+        description="Run one program many times: a grid (--vary) or a Monte-Carlo sample (--sample)\n"
+                    "over world parameters (tilt, offset, friction, ...), robot settings\n"
+                    "(robot.compliance, robot.noise, ...) and the program's params. Writes sweep.csv\n"
+                    "(one row per run), sweep.json and the map sweep.png; prints the success rate\n"
+                    "and the count of each fail cause.",
+        epilog="examples:\n"
+               "  ctl sweep programs/insertion.ctl --vary tilt=-4deg..4deg:9 --vary offset=0mm..2mm:5\n"
+               "  ctl sweep programs/insertion.ctl --sample 'friction=normal(0.1,0.03)' --runs 200\n"
+               "exit codes: 0 every run finished, 2 bad usage or program, 3 interrupted (--resume)",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", help="the .ctl program")
     p.add_argument("--vary", action="append", default=[], metavar="NAME=A..B:N",
                    help="grid over NAME: N values from A to B (units as in the language, e.g. "
@@ -58,15 +61,6 @@ def register(subparsers) -> None:
     p.add_argument("--no-figure", action="store_true", help="skip sweep.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(handler=handle)
-
-
-def _raw_epilog():
-    import argparse
-
-    class Formatter(argparse.HelpFormatter):
-        def _fill_text(self, text, width, indent):
-            return "".join(indent + line for line in text.splitlines(keepends=True))
-    return Formatter
 
 
 def handle(args) -> int:
