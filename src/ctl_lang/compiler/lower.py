@@ -755,6 +755,13 @@ class Lowerer:
                         f"the largest stable gains of this form are {result.gain_margin:.0%} of these: "
                         f"{_scaled(law, result.gain_margin).describe()}" if result.gain_margin > 0 else
                         "lower the gains or raise the rate")
+        elif result.nearly_unstable and not result.gain_margin >= 1.0:
+            # stable as written, yet no margin could be found above it: poles on the unit circle's
+            # edge (a loop far slower or faster than the rate); a percentage would contradict itself
+            self._move_warnings.append(self._warning(
+                node, f"{what} is at the edge of stability at {rate}: a closed-loop pole at "
+                      f"|z| = {result.spectral_radius:.6f}",
+                "the position loop, the rate and the gains do not fit together; check omega and the rate"))
         elif result.nearly_unstable:
             self._move_warnings.append(self._warning(
                 node, f"{what} is nearly unstable at {rate}: the gains are {1 / result.gain_margin:.0%} of the "
