@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from ctl_lang.backends import BackendError, BackendOptions, load_backend
-from ctl_lang.backends.base import State6, Twist6
-from ctl_lang.backends.mujoco_world import MujocoBackend, load_driver
+from ctl_lang.backends.base import BackendFault, State6, Twist6
+from ctl_lang.backends.mujoco_world import MujocoBackend, PointDriver, load_driver
 from ctl_lang.compiler.plan import RobotPlan, WorldPlan
 
 # the compliances of DESIGN.md §8's program
@@ -98,8 +98,66 @@ def test_entry_point_and_start_state():
 
 def test_load_driver_by_arm():
     assert load_driver(RobotPlan(arm="point")).name == "point"
+    assert load_driver(RobotPlan(arm="ur5e", compliance=dict(SPATIAL))).name == "ur5e"
     with pytest.raises(BackendError, match="unknown arm"):
         load_driver(RobotPlan(arm="scara"))
+
+
+class CountingDriver(PointDriver):
+    """Test-only: the hook's generic path (control before every step) and its supervision."""
+
+    per_step = True
+
+    def __init__(self, robot, fault_after=None):
+        super().__init__(robot)
+        self.controls = 0
+        self.periods = 0
+        self.fault_after = fault_after
+
+    def control(self, model, data):
+        self.controls += 1
+        super().control(model, data)
+
+    def check(self, model, data):
+        self.periods += 1
+        if self.fault_after is not None and self.periods >= self.fault_after:
+            return ("joint limit", "joint 3 reached its limit")
+        return None
+
+
+def test_driver_hook_generic_path_and_supervision(monkeypatch):
+    import ctl_lang.backends.mujoco_world as world
+    reference = make(params={"gap": 3.0})
+    drivers = []
+    monkeypatch.setattr(world, "load_driver", lambda robot: drivers.append(CountingDriver(robot)) or drivers[-1])
+    backend = make(params={"gap": 3.0})
+    a, b = press(reference, 5.0, 50), press(backend, 5.0, 50)
+    assert a == b  # control at every step or once per period: the same physics
+    assert drivers[0].controls == 1 + 50 * backend.substeps  # start() + before every step
+    monkeypatch.setattr(world, "load_driver", lambda robot: CountingDriver(robot, fault_after=3))
+    backend = make()
+    run(backend, ticks=2)
+    with pytest.raises(BackendFault) as fault:
+        run(backend)
+    assert fault.value.kind == "joint limit" and "joint 3" in fault.value.message
+    assert backend.read().t == pytest.approx(3 * backend.period)  # the reading of the faulted period
+
+
+def test_resolution_quantises_the_measured_position_only():
+    backend = make(params={"gap": 200.0}, resolution=0.1)
+    st = run(backend, Twist6(vx=3.33, vy=-1.27), 20)[-1]
+    for value in st.pose[:3]:
+        assert value == pytest.approx(round(value / 0.1) * 0.1, abs=1e-9)
+    assert abs(backend.tool_pose()[0][0] - st.pose.x) <= 0.05 + 1e-9
+
+
+def test_bad_robots_and_worlds_are_backend_errors():
+    with pytest.raises(BackendError, match="compliance > 0 in `z`"):
+        make(compliance={**SPATIAL, "z": 0.0})
+    with pytest.raises(BackendError, match="no world `moon`"):
+        make("moon")
+    with pytest.raises(BackendError, match="option must be a number"):
+        make(extra={"substep_rate": "fast"})
 
 
 # ---- the ideal robot: h(s) on the flange --------------------------------------------------------
