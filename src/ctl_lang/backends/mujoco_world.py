@@ -656,9 +656,10 @@ class MujocoBackend:
             if int(j.qposadr[0]) != self._wq + i:
                 raise BackendError("internal: the wrist joints are not contiguous")
         self._hinges = [model.joint(f"wrist_{name}").id for name in _ROTATIONS]
-        # each concave arc's tendon: [id, centre x, y (m), radius (m), start angle, sweep, acting]
-        self._hollows = [[model.tendon(name).id, cx * MM, cy * MM, radius * MM, a0, sweep, None]
-                         for name, cx, cy, radius, a0, sweep in self.scene.hollows]
+        # each concave arc's tendon: [tendon id, centre site id, centre x, y (m), radius (m),
+        # start angle, sweep, acting]
+        self._hollows = [[model.tendon(name).id, model.site(f"{name}_centre").id, cx * MM, cy * MM,
+                          radius * MM, a0, sweep, None] for name, cx, cy, radius, a0, sweep in self.scene.hollows]
         self._table_q = self._table_v = None
         if self.scene.moving:
             j = model.joint(f"{self.scene.moving}_slide")
@@ -676,11 +677,15 @@ class MujocoBackend:
         Over the arc: at a polar angle about the arc's centre inside its sweep, widened by 1 mm
         of arc at each end (where the arc meets its neighbours the two surfaces are tangent, so
         acting a period early or late differs from the exact edge by micrometres), and inside
-        the arc's circle (beyond it lies the plate).
+        the arc's circle (beyond it lies the plate). The centre site follows the tip's height,
+        so a stylus lifted off the table still meets the arc where it is.
         """
-        x, y = self.data.xpos[self._tool][:2].tolist()
+        x, y, z = self.data.xpos[self._tool].tolist()
         for hollow in self._hollows:
-            tid, cx, cy, radius, a0, sweep, acting = hollow
+            tid, sid, cx, cy, radius, a0, sweep, acting = hollow
+            # the centre site at the tip's height: the tendon's length is then the distance in
+            # the plane (to a period's motion in z)
+            self.model.site_pos[sid, 2] = z
             dx, dy = x - cx, y - cy
             margin = 1e-3 / radius
             sign = 1.0 if sweep > 0 else -1.0
@@ -688,7 +693,7 @@ class MujocoBackend:
             over = over and dx * dx + dy * dy <= radius * radius
             if over != acting:
                 self.model.tendon_limited[tid] = over
-                hollow[6] = over
+                hollow[7] = over
 
     def _place_table(self) -> None:
         """Put a moving table where its constant velocity has taken it (once a period)."""
