@@ -227,7 +227,7 @@ class PointDriver:
     spring reference at the setpoint (the ball's spring acts on the rotation vector of the flange
     relative to the setpoint, so the rotation loop is exact for small angles and for any turn
     about one axis). In between the two agree to the integrator's error (measured in
-    ``docs/mujoco.md``); the wrist's reaction moves the flange by ``F/(wp²·M)``, 1e-8 mm per N.
+    ``docs/mujoco.md``); the wrist's reaction moves the flange by ``F/(wp²·M)``, 8 nm per N.
     The flange accelerates physically, so the tool's inertia loads the wrist as on a real robot.
     ``per_step = False``: :meth:`control` sets a period up once; the backend then runs the
     period's physics steps in one call.
