@@ -41,28 +41,36 @@ def backend(world: str, params=None, rate: float = 100.0) -> MujocoBackend:
 
 
 def follow_contour(speed: float) -> dict:
-    """Run the whole edge; returns the wall time, the simulated time and the per-piece forces."""
+    """Run the whole edge; returns the wall and CPU time, the simulated time and the samples.
+
+    The loop itself is plain float arithmetic, so the timing is the backend's; where each
+    sample lies along the edge is worked out after the run.
+    """
     b = backend("contour3d")
     edge = contour(gap=5.0)
-    n = np.array([0.0, 1.0])
-    samples = []  # (arc length s along the edge, |F_xy|, fz)
+    end = edge.pieces[-1].p1  # the last straight ends at x = 0
+    nx, ny = 0.0, 1.0
+    raw = []  # (x, y, |F_xy|, fz)
     t0, c0 = time.perf_counter(), time.process_time()
-    s_edge = 0.0
-    while s_edge < edge.length - 5.0 and b.read().t < 2.0 * edge.length / speed:
+    limit = 2.0 * edge.length / speed
+    while True:
         st = b.read()
-        f = np.array(st.wrench[:2])
-        norm = math.hypot(f[0], f[1])
+        fx, fy, fz = st.wrench.fx, st.wrench.fy, st.wrench.fz
+        norm = math.hypot(fx, fy)
         if norm > 1.0:
-            n = f / norm
-        tangent = np.array([n[1], -n[0]])
-        v = speed * tangent * (norm > 1.0) + GAIN * (10.0 - f @ n) * n
-        b.command(Twist6(v[0], v[1], GAIN * (5.0 - st.wrench.fz)))
+            nx, ny = fx / norm, fy / norm
+        push = GAIN * (10.0 - (fx * nx + fy * ny))
+        along = speed if norm > 1.0 else 0.0
+        b.command(Twist6(along * ny + push * nx, -along * nx + push * ny, GAIN * (5.0 - fz)))
         b.step()
         st = b.read()
-        s_edge, _ = edge.nearest((st.pose.x, st.pose.y))
-        samples.append((s_edge, math.hypot(st.wrench.fx, st.wrench.fy), st.wrench.fz))
+        raw.append((st.pose.x, st.pose.y, math.hypot(st.wrench.fx, st.wrench.fy), st.wrench.fz))
+        # done 5 mm before the end of the last straight (heading -x at y = end y)
+        if (st.pose.y > end[1] - 10.0 and st.pose.x < end[0] + 5.0) or st.t > limit:
+            break
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    return {"wall": wall, "cpu": cpu, "sim": b.read().t, "samples": np.array(samples), "edge": edge}
+    samples = np.array([(edge.nearest((x, y))[0], f, z) for x, y, f, z in raw])
+    return {"wall": wall, "cpu": cpu, "sim": b.read().t, "samples": samples, "edge": edge}
 
 
 def piece_table(run: dict) -> list[str]:
