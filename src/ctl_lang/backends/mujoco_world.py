@@ -278,7 +278,7 @@ class PointDriver:
 
     def command(self, twist, period) -> None:
         """Integrate the flange setpoint; the loop's closed-form state at the period's end."""
-        vx, vy, vz, wx, wy, wz = (float(v) for v in twist)
+        vx, vy, vz, wx, wy, wz = twist.tolist() if hasattr(twist, "tolist") else map(float, twist)
         self.p_d = [self.p_d[0] + period * vx, self.p_d[1] + period * vy, self.p_d[2] + period * vz]
         if wx or wy or wz:
             self.R_d = _mul9(_exp9(period * wx, period * wy, period * wz), self.R_d)
@@ -405,7 +405,8 @@ class MujocoBackend:
     def command(self, twist: Twist6) -> None:
         """The tool-tip twist (world axes; mm/s and rad/s) to hold over the coming period."""
         try:
-            vx, vy, vz, wx, wy, wz = (float(v) for v in twist)
+            vx, vy, vz, wx, wy, wz = twist
+            vx, vy, vz, wx, wy, wz = float(vx), float(vy), float(vz), float(wx), float(wy), float(wz)
         except (TypeError, ValueError):
             raise BackendError(f"malformed commanded twist {twist!r}: six numbers expected") from None
         if not math.isfinite(vx + vy + vz + wx + wy + wz):  # a nan or an inf anywhere
