@@ -82,6 +82,18 @@ def test_start_ik_puts_the_flange_where_asked_elbow_up():
     assert min(ur5e.singularity_factors(bench.driver.q_d).values()) > 0.3
 
 
+def test_servo_gains_put_the_sampled_loop_on_h_of_s_poles():
+    dt = 0.001
+    kp, kd = ur5e.servo_gains(OMEGA, ZETA, dt)
+    # the semi-implicit Euler loop's matrix, its eigenvalues against exp(s·dt)
+    A = np.array([[1 - dt * dt * kp, dt * (1 - dt * kd)], [-dt * kp, 1 - dt * kd]])
+    s = complex(-ZETA * OMEGA, OMEGA * math.sqrt(1 - ZETA ** 2))
+    assert sorted(np.linalg.eigvals(A), key=lambda z: z.imag) == pytest.approx(
+        sorted([np.exp(s * dt), np.exp(s.conjugate() * dt)], key=lambda z: z.imag), abs=1e-12)
+    assert ur5e.servo_gains(OMEGA, ZETA, 0.0) == (OMEGA ** 2, 2 * ZETA * OMEGA)
+    assert kp == pytest.approx(OMEGA ** 2, rel=0.01) and kd == pytest.approx(2 * ZETA * OMEGA, rel=0.01)
+
+
 def test_singularity_factors_are_the_jacobian_determinant():
     rng = np.random.default_rng(3)
     for _ in range(5):
@@ -101,9 +113,9 @@ def test_computed_torque_joint_step_is_h_of_s(joint):
     reference = h_step(t)
     mine = y[:, joint]
     # the response is h(s)'s: overshoot and rise within 3 % of the analytic ones, and the whole
-    # curve within 0.5 % of the step (the remainder is the 1 ms integrator's, see README)
+    # curve within 0.5 % of the step
     overshoot, overshoot_ref = mine.max() - 1, reference.max() - 1
-    assert abs(overshoot - overshoot_ref) < 0.03 * overshoot_ref + 0.002
+    assert overshoot == pytest.approx(overshoot_ref, rel=0.03)
     assert rise_10_90(t, mine) == pytest.approx(rise_10_90(t, reference), rel=0.03)
     assert np.abs(mine - reference).max() < 0.005
     # decoupled: the other joints hardly move

@@ -20,7 +20,8 @@ does after the external loops:
    is ``h(s) = ω²/(s² + 2ζωs + ω²)`` with the robot block's ``omega``, ``zeta``.
 
    - ``computed_torque`` (default, part II's "nonlinear decoupling in joint space"):
-     ``τ = M(q)·(kp·e − kd·q̇) + bias``, ``kp = ω²``, ``kd = 2ζω``, on MuJoCo's own mass matrix
+     ``τ = M(q)·(kp·e − kd·q̇) + bias``, ``kp ≈ ω²``, ``kd ≈ 2ζω`` (:func:`servo_gains`: matched
+     to the physics step), on MuJoCo's own mass matrix
      (``mj_mulM``) and bias forces (``qfrc_bias``), so ``ë + kd·ė + kp·e = 0`` on every joint.
      The mass matrix is the whole tree's: the dofs of the compliant wrist below the flange enter
      with their last accelerations, so the wrist's inertial reaction is cancelled too.
@@ -135,6 +136,22 @@ def base_placement(base_pos=BASE_IN_WORLD, gravity=(0.0, 0.0, 9.81), facing=(0.0
     return tuple(float(v) for v in p), _quat_from_matrix(R_WB)
 
 
+def servo_gains(omega: float, zeta: float, dt: float) -> tuple[float, float]:
+    """``(kp, kd)`` of the joint loops ``ë = −kp·e − kd·ė``: ``ω²`` and ``2ζω`` in continuous time
+    (``dt`` = 0); for a physics step ``dt`` the gains whose semi-implicit Euler loop (MuJoCo's
+    step: ``v += dt·a``, then ``q += dt·v``) has exactly the poles ``exp(s·dt)`` of ``h(s)``, so
+    the sampled joint response is h(s)'s and not one with the step's extra damping (at 1 ms the
+    continuous gains give 2.74 % overshoot for h(s)'s 2.84 %)."""
+    if dt <= 0:
+        return omega * omega, 2.0 * zeta * omega
+    # the loop's matrix has det = 1 − dt·kd and trace = 2 − dt²·kp − dt·kd
+    decay = math.exp(-zeta * omega * dt)
+    damped = omega * math.sqrt(max(1.0 - zeta * zeta, 0.0))
+    kd = (1.0 - decay * decay) / dt
+    kp = (2.0 - dt * kd - 2.0 * decay * math.cos(damped * dt)) / (dt * dt)
+    return kp, kd
+
+
 def singularity_factors(q) -> dict[str, float]:
     """The three factors of the UR Jacobian's determinant, ``det J = a2·a3·s3·s5·(c2·a2 + c23·a3
     + s234·d5)``, each normalised to 1 far from its singularity: ``elbow`` (q3 = 0, the arm
@@ -172,8 +189,7 @@ class Ur5eDriver:
             raise BackendError(f"unknown servo `{self.servo}` (the UR5e has computed_torque and independent)")
         if not (self.omega > 0 and self.zeta > 0 and math.isfinite(self.omega) and math.isfinite(self.zeta)):
             raise BackendError(f"the joint position loops need omega > 0 and zeta > 0, got {self.omega}, {self.zeta}")
-        self.kp = self.omega ** 2
-        self.kd = 2.0 * self.zeta * self.omega
+        self.kp, self.kd = servo_gains(self.omega, self.zeta, 0.0)  # set for the physics step in start()
         if base_pos is None:
             base_pos, default_quat = base_placement()
             base_quat = default_quat if base_quat is None else base_quat
@@ -235,6 +251,7 @@ class Ur5eDriver:
     def start(self, model, data, flange_pos, flange_rot) -> None:
         """Put the arm at rest with its flange at ``flange_pos`` (m) / ``flange_rot`` (3x3) in W."""
         self._bind(model, data)
+        self.kp, self.kd = servo_gains(self.omega, self.zeta, float(model.opt.timestep))
         mujoco.mj_kinematics(model, data)
         p_WB, R_WB = self.base_pose(data)
         target = np.eye(4)
