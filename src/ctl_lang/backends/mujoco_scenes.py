@@ -166,9 +166,9 @@ def contour3d(params: Mapping[str, object]) -> Scene:
     The edge: straights are box faces, the convex half circles are cylinders (exact). The concave
     one is exact too: a spatial tendon from the arc's centre to the stylus centre, limited to
     ``R - r``, one-sided like a contact (the backend switches it on only over its own arc). A
-    tendon limit has no friction, so the concave arc is frictionless whatever ``friction`` says:
-    boxes tangent to the arc every half degree, the other way, jolted the light stylus at each
-    facet (with friction 0.1 its measured speed rippled by 6 mm/s std at 10 mm/s; docs/mujoco.md).
+    tendon limit has no friction, so the concave arc is frictionless whatever ``friction`` says
+    (boxes tangent to the arc every half degree, tried first, jolted the light stylus at each
+    facet: with friction 0.1 its measured speed rippled by 6 mm/s std at 10 mm/s; docs/mujoco.md).
     The plate stands on the table and reaches 20 mm above the stylus centre; the table's surface
     is ``table_gap`` beyond the stylus along +z.
     """
