@@ -7,6 +7,9 @@ editable install the set-up makes), and then every other ``sh`` block runs with 
 in a copy of the repository's tracked files with nothing of ours on the ``PATH``: a block that
 says bare ``ctl`` fails here as it would for a new user. Afterwards the copy's ``git status``
 must be clean: what the commands write stays out of a clone's status.
+
+A block that cannot run on one machine (a Dask cluster across machines) says so on the line
+before its fence, ``<!-- not run by tests/test_readme.py: why -->``, and is left out.
 """
 
 import os
@@ -23,8 +26,12 @@ README = ROOT / "README.md"
 VENV = Path(sys.prefix)
 
 
-def shell_blocks(text: str) -> list[str]:
-    return re.findall(r"^```sh\n(.*?)^```", text, flags=re.S | re.M)
+SKIP = "<!-- not run by tests/test_readme.py"
+
+
+def shell_blocks(text: str, runnable_only: bool = False) -> list[str]:
+    blocks = re.findall(r"^([^\n]*)\n```sh\n(.*?)^```", text, flags=re.S | re.M)
+    return [body for before, body in blocks if not (runnable_only and before.startswith(SKIP))]
 
 
 def tracked_files() -> list[str]:
@@ -67,15 +74,16 @@ def test_the_first_two_blocks_are_the_set_up():
 
 
 def test_every_shell_block_runs_as_written(clone, tmp_path):
-    blocks = shell_blocks(README.read_text(encoding="utf-8"))[2:]
+    blocks = shell_blocks(README.read_text(encoding="utf-8"), runnable_only=True)[2:]
     env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHON"))}
     env.update(PATH="/usr/local/bin:/usr/bin:/bin", HOME=str(tmp_path), MPLBACKEND="Agg",
                XDG_DATA_HOME=str(tmp_path / "data"), CTL_DEBUG="")
+    failed = []
     for block in blocks:
         proc = subprocess.run(["bash", "-e", "-o", "pipefail", "-c", block], cwd=clone, env=env,
                               stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=600)
-        assert proc.returncode == 0, f"README block failed:\n{block}\n--- stderr:\n{proc.stderr[-3000:]}"
-        assert "command not found" not in proc.stderr
-        assert "internal error" not in proc.stderr
+        if proc.returncode != 0 or "internal error" in proc.stderr:
+            failed.append(f"{block}--- exit {proc.returncode}, stderr:\n{proc.stderr[-2000:]}")
+    assert not failed, "README blocks that do not run as written:\n\n" + "\n\n".join(failed)
     status = git(clone, "status", "--porcelain", "--untracked-files=all")
     assert status == "", f"the README's commands leave files in git status:\n{status}"
