@@ -234,53 +234,66 @@ def _find_step(data: StepData) -> tuple[float, float, int]:
 
 def fit_step(data: StepData) -> StepFit:
     """Least-squares fit of omega, zeta, dead time and offset to ``data`` (scipy)."""
-    from scipy.optimize import least_squares
-
     step, step_time, first = _find_step(data)
     t, y = data.t, data.measured
     times, sizes = _changes(t, data.commanded, data.applied_shift)
     u0 = float(data.commanded[0])
-    dt = float(np.median(np.diff(t)))
-    max_delay = min(0.5, 0.25 * float(t[-1] - step_time))
 
-    def model(p):
+    def model(p):  # p = (log omega, zeta, dead time, offset)
         return simulate(t, u0 + p[3], times, sizes, math.exp(p[0]), p[1], p[2])
 
-    def residual(p):
-        return model(p) - y
+    max_delay = min(0.5, 0.25 * float(t[-1] - step_time))
+    best = _solve(lambda p: model(p) - y, _starts(data, step, step_time, first, u0, max_delay),
+                  max_delay)
+    return _result(data, best, model(best.x), step, step_time)
 
-    # first guess of omega from the 10-90 % rise of the measured response
-    rel = (y - y[first]) / step if step else y * 0
+
+def _starts(data: StepData, step: float, step_time: float, first: int, u0: float,
+            max_delay: float) -> list[list[float]]:
+    """Starting points: omega from the measured 10-90 % rise (about 2.6/wp for a second-order
+    loop near zeta 0.75), three zetas, no dead time or half the time to 10 %."""
+    t, y = data.t, data.measured
+    dt = float(np.median(np.diff(t)))
+    rel = (y - y[first]) / step
     after = t > step_time
     t10 = t[after][np.argmax(rel[after] >= 0.1)] if np.any(rel[after] >= 0.1) else step_time + dt
     t90 = t[after][np.argmax(rel[after] >= 0.9)] if np.any(rel[after] >= 0.9) else t10 + 10 * dt
     omega0 = 2.6 / max(t90 - t10, dt)
-    best = None
+    offset0 = float(np.median(y[:first + 1]) - u0)
+    delays = (0.0, min(max_delay, max(0.0, t10 - step_time) * 0.5))
+    return [[math.log(omega0), zeta0, delay0, offset0] for zeta0 in (0.4, 0.8, 1.3) for delay0 in delays]
+
+
+def _solve(residual, starts, max_delay: float):
+    """The best of the bounded least-squares solutions from ``starts``."""
+    from scipy.optimize import least_squares
+
     lower = [math.log(1e-2), 0.02, 0.0, -np.inf]
     upper = [math.log(1e5), 10.0, max_delay, np.inf]
-    for zeta0 in (0.4, 0.8, 1.3):
-        for delay0 in (0.0, min(max_delay, max(0.0, t10 - step_time) * 0.5)):
-            start = [math.log(omega0), zeta0, delay0, float(np.median(y[:first + 1]) - u0)]
-            start = np.clip(start, lower, upper)
-            sol = least_squares(residual, start, bounds=(lower, upper), x_scale="jac",
-                                xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=2000)
-            if best is None or sol.cost < best.cost:
-                best = sol
-    p = best.x
-    fitted = model(p)
+    best = None
+    for start in starts:
+        sol = least_squares(residual, np.clip(start, lower, upper), bounds=(lower, upper),
+                            x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=2000)
+        if best is None or sol.cost < best.cost:
+            best = sol
+    return best
+
+
+def _result(data: StepData, sol, fitted: np.ndarray, step: float, step_time: float) -> StepFit:
+    """The StepFit of a solution: parameters, standard errors (Jacobian at the optimum), rms, R²."""
+    y = data.measured
     res = fitted - y
-    n, k = len(y), 4
+    n, k = len(y), len(sol.x)
     rms = float(np.sqrt(np.mean(res ** 2)))
     var = float(np.sum(res ** 2) / max(n - k, 1))
     try:
-        cov = np.linalg.pinv(best.jac.T @ best.jac) * var
-        se = np.sqrt(np.clip(np.diag(cov), 0, None))
+        se = np.sqrt(np.clip(np.diag(np.linalg.pinv(sol.jac.T @ sol.jac) * var), 0, None))
     except np.linalg.LinAlgError:
         se = np.full(k, math.nan)
-    omega = math.exp(p[0])
+    omega = math.exp(sol.x[0])
     total = float(np.sum((y - np.mean(y)) ** 2))
     r2 = 1.0 - float(np.sum(res ** 2)) / total if total > 0 else math.nan
-    return StepFit(data, omega, float(p[1]), float(p[2]), float(p[3]), omega * float(se[0]),
+    return StepFit(data, omega, float(sol.x[1]), float(sol.x[2]), float(sol.x[3]), omega * float(se[0]),
                    float(se[1]), float(se[2]), rms, step, step_time, r2, fitted)
 
 
