@@ -212,3 +212,21 @@ def test_check_and_compile_of_a_spatial_program_import_no_physics(tmp_path):
             "print(rc, bad)") % str(path)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.stdout.strip().splitlines()[-1] == "0 []", out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("content, message", [
+    (None, "no such world file: bench.xml"),
+    ("<mujoco><worldbody>", "world file bench.xml is not well-formed XML"),
+    ("<robot name='r'/>", "world file bench.xml is not MJCF: its root element is <robot>, not <mujoco>"),
+    ("<mujoco><option timestep='0.001'/></mujoco>", "world file bench.xml has no <worldbody>"),
+])
+def test_a_bad_mjcf_world_file_is_reported_at_the_world_line_by_check(tmp_path, content, message):
+    if content is not None:
+        (tmp_path / "bench.xml").write_text(content)
+    path = tmp_path / "p.ctl"
+    path.write_text(program({**FREE, "z": "force 5 N"}).replace("world wall3d", 'world "bench.xml"'))
+    out = subprocess.run([sys.executable, "-m", "ctl_lang", "check", str(path)], capture_output=True, text=True)
+    assert out.returncode == 2
+    first = out.stderr.splitlines()[0]
+    assert first.startswith(f"{path}:1:1: {message}"), out.stderr
+    assert "Traceback" not in out.stderr
