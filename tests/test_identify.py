@@ -105,6 +105,10 @@ def test_identify_a_step_logged_by_ctl_run_in_the_world(tmp_path, capsys, omega,
     assert float(got.group(2)) == pytest.approx(zeta, rel=0.03)
     assert out.startswith(f"{trace}: x, a step of 10 mm")
     assert plot.stat().st_size > 10_000
+    # the servo's interpolation over the 20 ms period: a dead time of about half a period,
+    # reported as a comment (the robot block's `delay` would add it to the commands again)
+    dead = float(re.search(r"# and a dead time of ([\d.]+) ms \(0\.\d+ of the 20 ms period\)", out).group(1))
+    assert 8.0 < dead < 11.0 and "    delay " not in out
 
 
 def test_the_printed_robot_block_compiles_into_the_design(tmp_path, capsys):

@@ -299,33 +299,19 @@ def _result(data: StepData, sol, fitted: np.ndarray, step: float, step_time: flo
 
 # ---- the robot block ------------------------------------------------------------------------
 
-def _delay_supported() -> bool:
-    """Whether this ctl_lang's `robot` block takes a `delay` setting (checked, not assumed)."""
-    from .check import check
-    from .errors import CtlError
-    from .syntax import parse
-
-    text = "robot { delay 10 ms }\n"
-    try:
-        check(parse(text, "<probe>"), text, "<probe>")
-        return True
-    except CtlError:
-        return False
-    except Exception:  # a checker that does not know the setting yet
-        return False
-
-
 def robot_block(fit: StepFit) -> str:
-    """The ``robot { … }`` lines that carry the fitted loop into a program."""
+    """The ``robot { … }`` lines that carry the fitted loop into a program.
+
+    A dead time the data shows is written as a comment, not as ``delay``: the robot block's
+    ``delay`` is a computation delay that ``ctl run`` adds to the commands it sends, while the
+    dead time measured here is already in the robot (its controller's interpolation and
+    communication); written as ``delay`` it would be counted twice.
+    """
     lines = ["robot {", f"    position_loop omega = {fit.omega:.4g} rad/s, zeta = {fit.zeta:.3g}"
              f"   # identified from {fit.data.source}"]
-    delay_ms = fit.dead_time * 1000.0
     period = float(np.median(np.diff(fit.data.t)))
     if fit.dead_time > max(2.0 * fit.dead_time_se, 0.05 * period):  # a dead time the data shows
-        if _delay_supported():
-            lines.append(f"    delay {delay_ms:.3g} ms")
-        else:
-            lines.append(f"    # dead time {delay_ms:.3g} ms (this version's robot block has no "
-                         f"`delay` setting)")
+        lines.append(f"    # and a dead time of {fit.dead_time * 1000.0:.3g} ms "
+                     f"({fit.dead_time / period:.2g} of the {period * 1000.0:.3g} ms period) in the robot's loop")
     lines.append("}")
     return "\n".join(lines) + "\n"
