@@ -44,7 +44,8 @@ _MOVE_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b
 _PIECE_SHADES = {"convex": "#fde0c5", "concave": "#cfe3f5"}
 MAX_COLUMNS = 6
 MIN_SHARE = 1.0 / 7.0  # narrowest column, as a share of the right side
-FLOORS = {"force": 0.5, "error": 0.2, "velocity": 1.0, "angle": 2.0}  # smallest span of a row
+FLOORS = {"force": 0.5, "error": 0.2, "velocity": 1.0, "angle": 2.0,  # smallest span of a row
+          "torque": 5.0}
 PATH_MOVE = 50.0  # mm along the edge: a move that travels this far is drawn against position
 
 
@@ -125,11 +126,13 @@ def plot_run(result, path: str, plan=None, *, backend=None, base_dir: Optional[s
     widest = int(np.argmax(widths))
     rows_data = {"force": [], "error": [], "velocity": [], "angle": []}
     twins: list = []  # the tracking estimate's axes, one per column, given common limits below
+    torque_twins: list = []  # the az torque's axes (right of the force row), likewise
     for c, col in enumerate(columns):
         ax_f, ax_e, ax_v, ax_a = (axes[r][c] for r in range(4))
         if col.along_edge:
             _shade_pieces(world, col, [ax_f, ax_e, ax_v, ax_a])
         rows_data["force"].append(_draw_forces(ax_f, tr, col, move, plan))
+        _draw_torque(ax_f, tr, col, move, plan, torque_twins, last=c == len(columns) - 1)
         rows_data["error"].append(_draw_force_error(ax_e, tr, col, move, plan, world))
         rows_data["velocity"].append(_draw_velocities(ax_v, tr, col))
         rows_data["angle"].append(_draw_angles(ax_a, tr, col, twins, last=c == len(columns) - 1))
@@ -156,10 +159,10 @@ def plot_run(result, path: str, plan=None, *, backend=None, base_dir: Optional[s
         if handles:
             axes[r][widest].legend(handles, labels, loc="best", fontsize=7.5, framealpha=0.85,
                                    ncol=2 if len(handles) > 2 else 1)
-    if twins:
-        thetas = [line.get_ydata() for tw in twins for line in tw.lines]
-        for tw in twins:
-            _floor_limits(tw, [np.asarray(a, dtype=float) for a in thetas], FLOORS["angle"])
+    for group, floor in ((twins, FLOORS["angle"]), (torque_twins, FLOORS["torque"])):
+        values = [np.asarray(line.get_ydata(), dtype=float) for tw in group for line in tw.lines]
+        for tw in group:
+            _floor_limits(tw, values, floor)
     # the top row is headed by the moves; the others say what they show
     row_titles = (None, "force error in the task frame, and what the compiler predicted (grey)",
                   "tool velocity in the task frame (commanded dotted)", "orientation")
@@ -297,6 +300,21 @@ def _draw_forces(ax, tr, col: _Column, move, plan) -> list:
             ax.plot(col.x, sp, color=_DIR_COLOURS[d], lw=1.0, ls="--", label=f"{d} force setpoint")
             drawn.append(sp)
     return drawn
+
+
+def _draw_torque(ax, tr, col: _Column, move, plan, twins: list, last: bool) -> None:
+    """The az torque on the force row's right axis, when az is force-controlled or it varies."""
+    mz = tr["mz"][col.rows]
+    controlled = plan is not None and np.any(_rows_in_mode(plan, move[col.rows], "az", "force"))
+    if not controlled and np.ptp(tr["mz"]) <= 0.5:
+        return
+    twin = ax.twinx()
+    twin.plot(col.x, mz, color="#7f7f7f", lw=0.9, alpha=0.9)
+    twin.tick_params(axis="y", colors="#7f7f7f", labelsize=8, labelright=last, right=last)
+    if last:
+        twin.set_ylabel("az torque (N·mm)", color="#7f7f7f", fontsize=9)
+    ax.plot([], [], color="#7f7f7f", lw=0.9, label="az torque (right axis)")  # legend entry
+    twins.append(twin)
 
 
 def _best_prediction(direction_plan) -> tuple[Optional[float], Optional[float], str]:
