@@ -447,3 +447,17 @@ def test_checking_and_compiling_an_arm_program_imports_no_physics(tmp_path):
     done = subprocess.run([sys.executable, "-c", code, str(program)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "heavy: []"
+
+
+def test_constraint_forces_from_before_the_first_step_are_not_fed_forward():
+    # what a backend computed while building (here: a stale 500 N·m on every joint) is not a
+    # contact the servo should answer: the arm moves exactly as without it
+    for servo in ("computed_torque", "independent"):
+        runs = []
+        for stale in (0.0, 500.0):
+            bench = ArmBench(servo=servo)
+            bench.data.qfrc_constraint[bench.driver._ds] = stale
+            bench.step_period()
+            assert bench.driver.check(bench.model, bench.data) is None
+            runs.append(bench.data.qvel[bench.driver._ds].copy())
+        assert np.array_equal(runs[0], runs[1])

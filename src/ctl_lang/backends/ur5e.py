@@ -231,6 +231,7 @@ class Ur5eDriver:
         self._eye = np.eye(6)
         self._dx = np.zeros(6)
         self._views_of = None
+        self._start_time = -math.inf
         self._weights = np.array([1.0, 1.0, 1.0, ROTATION_LENGTH, ROTATION_LENGTH, ROTATION_LENGTH])
         self._gravity = np.array(model.opt.gravity, dtype=float)
         self._subtree_mass = float(model.body_subtreemass[self._base])
@@ -270,6 +271,7 @@ class Ur5eDriver:
         self.p_d = data.xpos[self._flange].copy()
         self.R_d = data.xmat[self._flange].reshape(3, 3).copy()
         self._kinematic_twin(data)
+        self._start_time = float(data.time)
         # the independent servo's gains: the mass matrix's diagonal at the start pose, wrist
         # and tool included (they move with the arm)
         full = np.zeros((model.nv, model.nv))
@@ -338,6 +340,8 @@ class Ur5eDriver:
         if data is not self._views_of:
             self._view(data)
         v = self._views
+        if data.time <= self._start_time:  # no physics step yet: see :meth:`_first_step`
+            return self._first_step(model, data)
         acc = self.kp * (self.q_d - v.q) - self.kd * v.qd
         if self.servo == "computed_torque":
             self._acc[:] = v.qacc  # the wrist's dofs keep their last accelerations
@@ -347,6 +351,22 @@ class Ur5eDriver:
         else:
             tau = self.inertia_nominal * acc + self.gravity_torque(model, data)
         v.ctrl[:] = tau - v.constraint - v.passive
+
+    def _first_step(self, model, data) -> None:
+        """The first step after :meth:`start`: the constraint forces and accelerations in ``data``
+        come from whatever the backend computed while building (a workpiece constraint still
+        active then would give hundreds of N·m), not from a step the servo saw; hold the arm on
+        its model alone (M·acc + bias − passive) and feed contacts forward from the next step."""
+        v = self._views
+        acc = self.kp * (self.q_d - v.q) - self.kd * v.qd
+        if self.servo == "computed_torque":
+            self._acc[:] = 0.0
+            self._acc[self._ds] = acc
+            mujoco.mj_mulM(model, data, self._res, self._acc)
+            tau = self._res[self._ds] + v.bias
+        else:
+            tau = self.inertia_nominal * acc + self.gravity_torque(model, data)
+        v.ctrl[:] = tau - v.passive
 
     def _view(self, data) -> None:
         """Views of the arm's slices of ``data`` (its arrays never move), made once: the servo
