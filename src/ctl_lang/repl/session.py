@@ -133,6 +133,45 @@ def _statement_end(source: str, end: int, following) -> int:
     return pos
 
 
+def needed_definitions(defs: dict, entry: Entry, redefined: bool = False,
+                       order: Optional[dict] = None) -> dict:
+    """The part of ``defs`` that checking ``entry`` needs, in the order of ``defs``.
+
+    The world and the robot, the definitions ``entry`` names (params, frames, tasks) and those
+    they name in turn; for a redefinition also every definition that names it, directly or not,
+    so that a change which breaks an older definition is still caught. Definitions that cannot
+    be affected are left out, so each entry costs what it uses, not the size of the session.
+    ``order`` (key -> position in ``defs``) saves a pass over all of ``defs``.
+    """
+    from .save import references
+
+    keep: set = set()
+    todo = [k for k in RESET_KEYS if k in defs] + references(entry.node)
+    if entry.key is not None:
+        todo.append(entry.key)
+    if redefined:
+        users: dict = {}
+        for k, e in defs.items():
+            for r in references(e.node):
+                users.setdefault(r, []).append(k)
+        front = [entry.key]
+        while front:
+            for k in users.get(front.pop(), ()):
+                if k not in todo:
+                    todo.append(k)
+                    front.append(k)
+    while todo:
+        k = todo.pop()
+        if k in keep or k not in defs:
+            continue
+        keep.add(k)
+        todo.extend(references(defs[k].node))
+    if order is None:
+        return {k: e for k, e in defs.items() if k in keep}
+    last = len(order)  # a new definition goes after every older one
+    return {k: defs[k] for k in sorted(keep, key=lambda k: order.get(k, last))}
+
+
 def build_combined(defs: dict, extra: Optional[Entry] = None) -> Combined:
     """The definitions (by kind: world, robot, params, frames, tasks) then ``extra``."""
     ordered = sorted(defs.values(), key=lambda e: _KIND_ORDER.index(e.key[0]))
@@ -214,12 +253,28 @@ class Session:
         return Entry(0, node, text, text, "<command line>")
 
     def defs(self) -> dict:
-        """The current definitions, key -> Entry (a redefinition keeps the first one's place)."""
-        out = {("world",): self.base_world}
-        for rec in self.log:
+        """The current definitions, key -> Entry (a redefinition keeps the first one's place).
+
+        A fresh dict each call. Built from the log once and then extended with the records
+        appended since (the log only grows at its end, or loses its last record to :undo), so a
+        long session does not replay its whole log for every entry.
+        """
+        log, memo = self.log, self._defs_memo
+        if memo is None or memo[2] is not self.base_world or memo[0] > len(log) \
+                or (memo[0] and log[memo[0] - 1] is not memo[1]):
+            memo = (0, None, self.base_world, {("world",): self.base_world})
+            self._defs_order = {("world",): 0}
+        done, _, world, out = memo
+        order = self._defs_order
+        for rec in log[done:]:
             if rec.kind == "def":
                 out[rec.entry.key] = rec.entry
-        return out
+                order.setdefault(rec.entry.key, len(order))
+        self._defs_memo = (len(log), log[-1] if log else None, world, out)
+        return dict(out)
+
+    _defs_memo = None
+    _defs_order: dict = {}
 
     def episode(self) -> list[Record]:
         """The executions since the world was last put in its start state."""
@@ -280,12 +335,15 @@ class Session:
         """Check ``entry`` with the session's definitions; define it or execute it."""
         key = entry.key
         defs = self.defs()
+        # only what the entry needs is checked (not the whole session each time: that made the
+        # REPL quadratic in the number of entries, 2,000 entries took 82 s)
         if key is not None:
             candidate = dict(defs)
             candidate[key] = entry
-            combined = build_combined(candidate)
+            combined = build_combined(needed_definitions(candidate, entry, redefined=key in defs,
+                                                         order=self._defs_order))
         else:
-            combined = build_combined(defs, entry)
+            combined = build_combined(needed_definitions(defs, entry, order=self._defs_order), entry)
         try:
             program = parse(combined.text, "<session>")
             checked, plan = engine.check_and_lower(program, combined.text, "<session>")
