@@ -529,3 +529,14 @@ def test_sigterm_and_sighup_stop_a_run_safely(tmp_path, signame):
     assert on_disk.marks[len(on_disk) - 1] == "stopped"
     last = trace.read_text().rstrip("\n").rsplit("\n", 1)[-1]
     assert last.endswith(",stopped")  # flushed to the end, not cut at a block
+
+
+def test_repl_checks_what_a_redefinition_would_break():
+    # entries are checked with what they need (the REPL is linear in its entries); a redefinition
+    # still brings along everything that uses it
+    script = ("param v = 5 mm/s\nparam unused = 3 N\nframe f {\n    origin at tool\n    orientation fixed to tool\n}\n"
+              "task t {\n    move compliantly in f { x: velocity v  y: force 5 N  az: velocity 0 rad/s }"
+              " until time > 0.1 s\n}\nparam v = 5 N\n:list\n")
+    code, out, err = _session(script)
+    assert "expected a velocity in mm/s, got a force (N)" in err
+    assert "param v = 5 mm/s" in out.split("# saved by")[-1]  # the redefinition was refused
