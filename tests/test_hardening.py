@@ -540,3 +540,11 @@ def test_repl_checks_what_a_redefinition_would_break():
     code, out, err = _session(script)
     assert "expected a velocity in mm/s, got a force (N)" in err
     assert "param v = 5 mm/s" in out.split("# saved by")[-1]  # the redefinition was refused
+
+
+def test_inf_as_a_number_is_blamed_where_it_is_written():
+    text = HEAD + "move compliantly in f {\n    x: velocity 0 mm/s\n\n    y: force inf N\n    az: velocity 0 rad/s\n} until time > 1 s\n"
+    with pytest.raises(CtlSyntaxError) as info:
+        parse(text, "i.ctl")
+    (d,) = info.value.diagnostics
+    assert (d.line, d.col, d.message) == (10, 14, "`inf` is not a number")

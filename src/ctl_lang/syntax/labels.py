@@ -190,6 +190,15 @@ def diagnose(exc: UnexpectedInput, text: str, path: str) -> Diagnostic:
     elif label == "direction_colon" or ("COLON" in expected and token.type in {"VELOCITY", "FORCE", "TRACK"}):
         kind = str(token) if str(token) in ("velocity", "force", "track") else "velocity"
         name = _prev_name(text, exc)
+        word = _word_before_name(text, exc)
+        if name not in DIRECTIONS and word is not None and word[0].lower() in ("inf", "infinity", "nan"):
+            # `y: force inf N`: `inf` was read as a name, `N` as the next direction; the caret
+            # goes to `inf`, not to the line after it
+            pos = word[1]
+            line = text.count("\n", 0, pos) + 1
+            col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+            return Diagnostic(f"`{word[0]}` is not a number", line, col, path,
+                              hint="write a finite number (at most about 1.8e308)", end_col=col + len(word[0]))
         message = f"missing `:` after the direction `{name}`"
         hint = f"write the direction with a colon: `{name}: {kind} …`"
     elif label == "missing_unit":
@@ -236,6 +245,12 @@ def _unit_before(text: str, token):
 def _after_number(text: str, token) -> bool:
     before = text[: token.start_pos].rstrip(" \t")
     return bool(re.search(r"[0-9.]$", before)) or bool(re.search(r"[0-9.]\s*[A-Za-z%/()*^0-9]*[*/]$", before))
+
+
+def _word_before_name(text: str, exc):
+    """``(word, position)`` of the word before the name that precedes the unexpected token."""
+    match = re.search(r"([A-Za-z_]\w*)\s+[A-Za-z_]\w*\s*$", text[: exc.token.start_pos])
+    return (match.group(1), match.start(1)) if match else None
 
 
 def _prev_name(text: str, exc) -> str:
