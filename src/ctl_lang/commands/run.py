@@ -222,9 +222,14 @@ def _write_mcap(result, plan, path: str, backend_name: str, seed: int) -> None:
     from ..runtime.mcap_trace import write_mcap
 
     world = plan.world.name or plan.world.path or "-"
-    write_mcap(result.trace, path, result,
-               {"program": plan.source, "world": world, "backend": backend_name,
-                "seed": seed, "ctl_lang": __version__, "outcome": result.outcome})
+    try:
+        write_mcap(result.trace, path, result,
+                   {"program": plan.source, "world": world, "backend": backend_name,
+                    "seed": seed, "ctl_lang": __version__, "outcome": result.outcome})
+    except OSError as exc:  # the run happened: say that its trace could not be kept, not crash
+        print(f"{plan.source}: warning: could not write the trace {path}: "
+              f"{exc.strerror or exc}", file=sys.stderr)
+        return
     result.trace.path = path
 
 
