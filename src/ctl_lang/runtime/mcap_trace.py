@@ -112,8 +112,9 @@ def _ns(t: float) -> int:
     return max(0, int(round(t * 1e9)))
 
 
-def _value(v: float):
-    return None if not math.isfinite(v) else v
+def _json_number(v: float) -> str:
+    """A float as JSON: its repr (as json.dumps writes it), or null for a NaN or an infinity."""
+    return repr(v) if math.isfinite(v) else "null"
 
 
 def _quaternion(ax: float, ay: float, az: float) -> dict:
@@ -191,7 +192,7 @@ def write_mcap(trace, path: str, result=None, metadata: Optional[dict] = None) -
                                          encoding="jsonschema",
                                          data=_numeric_schema(topic, fields))
             channels.append((writer.register_channel(topic=topic, message_encoding="json",
-                                                     schema_id=sid), fields))
+                                                     schema_id=sid), fields, f'{{"{_TIME}":'))
         pose_sid = writer.register_schema(name="foxglove.PoseInFrame", encoding="jsonschema",
                                           data=json.dumps(_POSE_IN_FRAME_SCHEMA).encode())
         pose_channels = []
@@ -211,11 +212,11 @@ def write_mcap(trace, path: str, result=None, metadata: Optional[dict] = None) -
                 _add(writer, event_ch, events[k], k)
                 k += 1
             ns = _ns(t)
-            for ch, fields in channels:
-                msg = {_TIME: t}
-                for f in fields:
-                    msg[f] = _value(data[f][i])
-                writer.add_message(ch, ns, json.dumps(msg).encode(), ns, i)
+            for ch, fields, head in channels:
+                # the JSON text json.dumps would write (floats by repr, NaN as null), built
+                # directly: a long run has tens of thousands of messages per channel
+                body = head + repr(t) + "".join(f',"{f}":{_json_number(data[f][i])}' for f in fields)
+                writer.add_message(ch, ns, (body + "}").encode(), ns, i)
             for ch, prefix in pose_channels:
                 msg = _pose_in_frame(t, lambda n, i=i: data[n][i] if n in data else None, prefix)
                 writer.add_message(ch, ns, json.dumps(msg).encode(), ns, i)
