@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections import ChainMap
 from dataclasses import dataclass, field
 from typing import Iterable, Mapping, Optional
 
@@ -500,7 +501,9 @@ class Lowerer:
             if name in given:
                 self._raise_now(arg, f"argument `{name}` of `{task.name}` is given twice")
             given[name] = (arg, self._eval(arg.value, caller))
-        values = dict(self.params)
+        # the arguments over the params, as a layer and not a copy: a copy of every param per
+        # task made `ctl check` quadratic in the size of the program
+        values = ChainMap({}, self.params)
         for p in task.params:  # TaskParam: handled here
             if p.name in given:
                 value = given[p.name][1]
