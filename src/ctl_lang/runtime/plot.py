@@ -137,6 +137,10 @@ def plot_run(result, path: str, plan=None, *, backend=None, base_dir: Optional[s
         rows_data["velocity"].append(_draw_velocities(ax_v, tr, col))
         rows_data["angle"].append(_draw_angles(ax_a, tr, col, twins, last=c == len(columns) - 1))
         ax_f.set_title(col.title, fontsize=8, color=col.colour, loc="left")
+        if len(col.moves) > 1:  # many moves on one time axis: a thin line where each ended
+            for m in result.moves[:-1]:
+                for ax in (ax_f, ax_e, ax_v, ax_a):
+                    ax.axvline(m.t_end, color="black", lw=0.6, alpha=0.4)
         ax_a.set_xlabel("position along the edge (mm)" if col.along_edge else "time (s)", fontsize=9)
         for r in range(4):
             ax = axes[r][c]
