@@ -269,14 +269,11 @@ def world_file_arcs(path: str) -> tuple[list[tuple[float, float]], float]:
     Reads ``[[arc]]`` tables and the arc steps of ``[[path]]`` tables (the world file format of
     :func:`ctl_lang.backends.worlds.load_world_file`); raises ``WorldError`` for a broken file.
     """
-    from ..backends.worlds import _FileReader, load_world_file
+    from ..backends.worlds import _FileReader, _parsed_world_file, load_world_file
     from ..units import ANGLE, LENGTH
-    import tomllib
 
     world = load_world_file(path)  # validates the whole file first
-    with open(path, encoding="utf-8") as f:
-        text = f.read()
-    data = tomllib.loads(text)
+    text, data = _parsed_world_file(path)  # parsed once per version of the file, not again here
     reader = _FileReader(path, text)
     arcs = []
     for i, tbl in enumerate(data.get("arc", [])):
