@@ -69,7 +69,7 @@ def test_mcap_channels_have_json_schemas_and_robot_time(tmp_path, capsys):
         summary = reader.get_summary()
         topics = {c.topic: c for c in summary.channels.values()}
         for want in ("/pose", "/twist/commanded", "/twist/measured", "/wrench", "/setpoints",
-                     "/task_frame", "/commanded_position", "/events", "/tool_pose"):
+                     "/task_frame", "/commanded_position", "/events", "/log", "/tool_pose"):
             assert want in topics, want
         for channel in topics.values():
             schema = summary.schemas[channel.schema_id]
@@ -95,6 +95,10 @@ def test_a_safe_stop_is_an_event_with_its_cause(tmp_path, capsys):
     assert "force limit" in end["message"]
     stopped = [e for e in events if e["kind"] == "move_end"][-1]
     assert stopped["outcome"] == "stopped" and stopped["cause"] == "force limit"
+    with open(tmp_path / "stop.mcap", "rb") as f:  # the same events as Foxglove Log lines
+        logs = [json.loads(m.data) for _s, _c, m in make_reader(f).iter_messages(topics=["/log"])]
+    assert [log["message"] for log in logs] == [e["text"] for e in events]
+    assert logs[-1]["level"] == 3 and logs[0]["level"] == 2  # a safe stop is a warning
 
 
 def test_channels_follow_the_traces_own_column_names():

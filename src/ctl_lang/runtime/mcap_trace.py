@@ -21,6 +21,8 @@ without this module knowing either list:
                                   metres, as Foxglove's 3-D panel wants), for the 3-D view
 ``/events``                       move start and end: the `until` line that fired, the outcome,
                                   the fail message or the cause of a safe stop
+``/log``                          the same events as ``foxglove.Log`` lines (Foxglove's Log
+                                  panel): info, a fail as an error, a safe stop as a warning
 ================================  =============================================================
 
 Every numeric message carries ``t`` (robot time, s) besides the log time (robot time, ns), and
@@ -89,6 +91,17 @@ _EVENT_SCHEMA = {
         "fired": {"type": ["string", "null"]}, "outcome": {"type": ["string", "null"]},
         "message": {"type": ["string", "null"]}, "cause": {"type": ["string", "null"]},
         "text": {"type": "string", "description": "the event in one readable line"},
+    },
+}
+
+# foxglove.Log: a line of Foxglove's Log panel (level 1 debug ... 5 fatal).
+_LOG_SCHEMA = {
+    "title": "foxglove.Log", "type": "object",
+    "properties": {
+        "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"},
+                                                       "nsec": {"type": "integer"}}},
+        "level": {"type": "integer", "minimum": 0, "maximum": 5}, "message": {"type": "string"},
+        "name": {"type": "string"}, "file": {"type": "string"}, "line": {"type": "integer"},
     },
 }
 
@@ -203,6 +216,10 @@ def write_mcap(trace, path: str, result=None, metadata: Optional[dict] = None) -
         event_sid = writer.register_schema(name="ctl_lang.Event", encoding="jsonschema",
                                            data=json.dumps(_EVENT_SCHEMA).encode())
         event_ch = writer.register_channel("/events", "json", event_sid)
+        log_sid = writer.register_schema(name="foxglove.Log", encoding="jsonschema",
+                                         data=json.dumps(_LOG_SCHEMA).encode())
+        event_ch = (event_ch, writer.register_channel("/log", "json", log_sid),
+                    str((metadata or {}).get("program", "ctl_lang")))
 
         # Messages in time order, events interleaved where they happened.
         events = sorted(_events(result), key=lambda e: e["t"])
@@ -229,9 +246,15 @@ def write_mcap(trace, path: str, result=None, metadata: Optional[dict] = None) -
     return path
 
 
-def _add(writer, channel: int, event: dict, seq: int) -> None:
+def _add(writer, channels: tuple, event: dict, seq: int) -> None:
+    """An event on /events, and as a foxglove.Log line on /log."""
+    events_ch, log_ch, name = channels
     ns = _ns(event["t"])
-    writer.add_message(channel, ns, json.dumps(event).encode(), ns, seq)
+    writer.add_message(events_ch, ns, json.dumps(event).encode(), ns, seq)
+    level = {"fail": 4, "stopped": 3}.get(event.get("outcome"), 2)  # ERROR, WARNING, INFO
+    log = {"timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}, "level": level,
+           "message": event["text"], "name": name, "file": name, "line": event.get("fired_line") or event.get("line") or 0}
+    writer.add_message(log_ch, ns, json.dumps(log).encode(), ns, seq)
 
 
 def read_mcap_columns(path: str) -> tuple[dict[str, list], list[dict]]:
@@ -254,7 +277,7 @@ def read_mcap_columns(path: str) -> tuple[dict[str, list], list[dict]]:
                 body = json.loads(message.data)
                 if channel.topic == "/events":
                     events.append(body)
-                elif channel.topic not in ("/tool_pose", "/frame_pose"):
+                elif channel.topic not in ("/tool_pose", "/frame_pose", "/log"):
                     per_topic.setdefault(channel.topic, []).append(body)
     except (McapError, ValueError, EOFError, OSError) as exc:
         raise ValueError(f"{path}: not a readable MCAP trace ({exc})") from None
