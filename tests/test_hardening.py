@@ -548,3 +548,12 @@ def test_inf_as_a_number_is_blamed_where_it_is_written():
         parse(text, "i.ctl")
     (d,) = info.value.diagnostics
     assert (d.line, d.col, d.message) == (10, 14, "`inf` is not a number")
+
+
+@pytest.mark.parametrize("option, words", [
+    (["--seed", "-1"], "--seed: must be between 0 and 4294967295"),
+    (["--max-time", "nan"], "--max-time: must be a positive number"),
+])
+def test_the_repl_validates_the_same_options(tmp_path, option, words):
+    r = ctl("repl", *option, cwd=tmp_path, input=":list\n")
+    assert r.returncode == 2 and words in r.stderr

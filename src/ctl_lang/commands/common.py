@@ -9,7 +9,10 @@
   (exit 2), never an internal error halfway through a run;
 * :func:`print_json` — strict JSON only (RFC 8259): a NaN or an infinity becomes ``null``, so
   every JSON parser accepts the output;
-* :func:`parse_overrides` — ``-p name=value`` options.
+* :func:`parse_overrides` — ``-p name=value`` options;
+* :func:`seed_value`, :func:`seconds_value` — argparse types for ``--seed`` (0 to 2**32 - 1)
+  and ``--max-time`` (positive seconds, ``inf`` for none; NaN is refused), one rule for every
+  command that takes them.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import sys
 from ..errors import CtlError, Diagnostic
 
 __all__ = ["read_program", "read_stdin", "decode_program", "output_path", "parse_overrides",
-           "print_json", "strict_json", "MAX_PROGRAM_BYTES"]
+           "print_json", "strict_json", "seed_value", "seconds_value", "MAX_PROGRAM_BYTES"]
 
 #: The largest program read (bytes): far above any real program (a 100,000-line one is about
 #: 4 MB), far below what would exhaust memory.
@@ -116,6 +119,30 @@ def parse_overrides(items: list[str] | None) -> dict[str, str]:
                                       hint="write -p name=value, e.g. -p speed=20mm/s or -p 'speed=20 mm/s'"))
         out[name.strip()] = value.strip()
     return out
+
+
+def seed_value(text: str) -> int:
+    """``--seed``: a whole number from 0 to 2**32 - 1 (what the noise generator takes)."""
+    import argparse
+    try:
+        value = int(text, 10)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if not 0 <= value < 2 ** 32:
+        raise argparse.ArgumentTypeError(f"must be between 0 and {2 ** 32 - 1}, got {value}")
+    return value
+
+
+def seconds_value(text: str) -> float:
+    """``--max-time``: a positive number of seconds, or ``inf`` for no limit."""
+    import argparse
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if math.isnan(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds (or inf for no limit), got {text}")
+    return value
 
 
 def strict_json(data):

@@ -1,6 +1,8 @@
 # repl.py - `ctl repl [--world NAME] [FILE]`: the interactive session (see ctl_lang.repl)
 from __future__ import annotations
 
+from .common import seconds_value, seed_value
+
 __all__ = ["register"]
 
 DESCRIPTION = """\
@@ -20,9 +22,9 @@ def register(subparsers) -> None:
                    help="a program whose statements are entered first (its moves run)")
     p.add_argument("--world", metavar="NAME",
                    help="the world to start in (default: wall; a `world` statement changes it)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    p.add_argument("--seed", type=seed_value, default=0, help="seed of the sensor noise, 0 to 2**32-1 (default 0)")
     p.add_argument("--backend", default="pymunk", metavar="NAME", help="robot backend (default pymunk)")
-    p.add_argument("--max-time", type=float, metavar="S",
+    p.add_argument("--max-time", type=seconds_value, metavar="S",
                    help="safe stop when one entry runs beyond S seconds of simulated time (useful "
                         "in scripts, where no Ctrl-C can stop a move that never ends)")
     p.add_argument("--json", action="store_true",

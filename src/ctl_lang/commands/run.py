@@ -25,37 +25,14 @@ import os
 import re
 import sys
 
+from .common import seconds_value, seed_value
+
 __all__ = ["register", "handle", "run_file", "format_result", "default_trace_path",
            "DEFAULT_MAX_TIME", "plot_file"]
 
 #: Simulated seconds after which ``ctl run`` stops safely (cause ``time limit``) unless
 #: ``--max-time`` says otherwise: ten minutes, longer than any example program needs.
 DEFAULT_MAX_TIME = 600.0
-
-
-def _usage_error(message: str):
-    import argparse
-    return argparse.ArgumentTypeError(message)
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text, 10)
-    except ValueError:
-        raise _usage_error(f"not a whole number: {text!r}") from None
-    if not 0 <= value < 2 ** 32:
-        raise _usage_error(f"must be between 0 and {2 ** 32 - 1}, got {value}")
-    return value
-
-
-def _max_time(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise _usage_error(f"not a number of seconds: {text!r}") from None
-    if math.isnan(value) or value <= 0:
-        raise _usage_error(f"must be a positive number of seconds (or inf for no limit), got {text}")
-    return value
 
 
 def register(subparsers) -> None:
@@ -74,12 +51,12 @@ def register(subparsers) -> None:
                         "ending in .mcap writes MCAP (Foxglove, PlotJuggler) instead of CSV")
     p.add_argument("--plot", metavar="OUT.png", help="also draw forces, velocities and the tool path")
     p.add_argument("--json", action="store_true", help="print the run summary as JSON")
-    p.add_argument("--seed", type=_seed, default=0,
+    p.add_argument("--seed", type=seed_value, default=0,
                    help="seed of the sensor noise, 0 to 2**32-1 (default 0)")
     p.add_argument("--backend", default=None, metavar="NAME",
                    help="backend to run against: an installed name (default pymunk; entry points "
                         "ctl_lang.backends) or module:factory")
-    p.add_argument("--max-time", type=_max_time, default=DEFAULT_MAX_TIME, metavar="S",
+    p.add_argument("--max-time", type=seconds_value, default=DEFAULT_MAX_TIME, metavar="S",
                    help="safe stop when the run goes beyond S seconds of simulated time "
                         f"(default {DEFAULT_MAX_TIME:g} s; inf: no limit)")
     p.set_defaults(handler=handle)
