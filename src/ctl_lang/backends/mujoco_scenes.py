@@ -208,7 +208,8 @@ def contour3d(params: Mapping[str, object]) -> Scene:
         else:  # concave: a tendon limit keeps the stylus centre inside the circle, exactly
             cx, cy = piece.centre
             sites.append(f'<site name="hollow{n}_centre" pos="{_m((cx, cy, p["table_gap"]))}"/>')
-            tendons.append(f'<spatial name="hollow{n}" limited="true" '
+            # built inactive: the backend switches it on over its arc (see _switch_hollows)
+            tendons.append(f'<spatial name="hollow{n}" limited="false" '
                            f'range="0 {(piece.radius - STYLUS_RADIUS) * MM:.9g}">'
                            f'<site site="hollow{n}_centre"/><site site="tip"/></spatial>')
             hollows.append((f"hollow{n}", cx, cy, piece.radius, piece.angle0, piece.sweep))

@@ -389,6 +389,9 @@ class MujocoBackend:
         self._flange_d = self._flange_setpoint()
         self.driver.start(self.model, self.data, np.array(self._flange_d), np.array(self._R_d).reshape(3, 3))
         self._place_table()
+        if self._hollows:  # each concave arc acts only over its own arc, from the start on
+            mujoco.mj_kinematics(self.model, self.data)
+            self._switch_hollows()
         mujoco.mj_forward(self.model, self.data)
         self._angles = (0.0, 0.0, 0.0)
         self._flange_angles = (0.0, 0.0, 0.0)
