@@ -336,6 +336,8 @@ def follow(backend, speed, ticks, fy=10.0, fz=5.0, record=None, friction=0.0):
 
 def test_contour3d_follows_the_edge_and_presses_the_table():
     backend = make("contour3d", rate=100.0)
+    # nothing acts at the start: the concave arc's limit waits until the stylus is over its arc
+    assert backend.data.nefc == 0 and not backend.model.tendon_limited.any()
     record = []
     follow(backend, 10.0, 2500, record=record)  # 25 s: the first straight and onto the convex arc
     straight = [s for s in record if 50.0 < s.pose.x < 190.0]
