@@ -231,7 +231,8 @@ class _Runner:
         if outcome == "stopped":
             message = "safe stop: " + message
             self._safe_stop(message)
-        trace, trace_error = self._finish_trace()
+        with CtrlC():  # a signal now is noted, not raised: the trace is written to its end first
+            trace, trace_error = self._finish_trace()
         if trace_error and outcome == "done":  # the robot is at rest already; say the trace is lost
             outcome, message, cause = "stopped", "safe stop: " + trace_error, "trace error"
         last = self.last or self._last_row()
