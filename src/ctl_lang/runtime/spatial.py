@@ -426,7 +426,7 @@ class SpatialRunner(_Runner):
             ticks += 1
             if not ticks & 63:
                 if len(rows) >= BLOCK:
-                    trace.pack()
+                    self._pack_trace()  # a trace that cannot be written is a safe stop (executor.py)
                     rows = trace.rows
                     append = rows.append
                 if progress is not None and perf() > next_progress:
