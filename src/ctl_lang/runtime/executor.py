@@ -190,7 +190,8 @@ class _Runner:
         self.carry = carry
         self.limits = Limits(_supervision_limits(plan.robot))
         self.delay = int(delay or 0)
-        self.watchdog = Watchdog(default_watchdog(self.period) if watchdog is None else watchdog)
+        realtime = bool(getattr(backend, "realtime", False))  # a robot; the simulators are not
+        self.watchdog = Watchdog(default_watchdog(self.period, realtime) if watchdog is None else watchdog)
         self.ctrl_c = CtrlC()
         self.progress = progress
         self.max_time = max_time

@@ -159,9 +159,12 @@ def nonfinite_fields(values: tuple) -> list[str]:
     return [name for name, v in zip(_STATE_FIELDS, values) if not math.isfinite(v)]
 
 
-def default_watchdog(period: float) -> float:
-    """The default watchdog time: 10 control periods of wall clock, but at least 0.5 s."""
-    return max(10.0 * period, 0.5)
+def default_watchdog(period: float, realtime: bool = True) -> float:
+    """The default watchdog time: 10 control periods of wall clock, but at least 0.5 s — for a
+    backend that runs in real time (a robot: ``realtime = True``). A simulator does not: on a
+    loaded machine one of its periods may take far longer than the period without anything
+    having hung, so it gets 10 s."""
+    return max(10.0 * period, 0.5) if realtime else max(10.0 * period, 10.0)
 
 
 class Watchdog:
