@@ -1,8 +1,9 @@
 # test_reproduce.py - `ctl reproduce`: every claim of part II within its stated tolerance
 """The reproduction of the paper, as tests.
 
-One full (not quick) reproduction runs once per session (a few seconds on two cores); each
-claim is a test case asserting its verdict. Claims our runtime does not reproduce yet are
+One full (not quick) reproduction of the planar claims runs once per session (a few seconds
+on two cores), and one ``--quick`` reproduction of the spatial claims (13-17: MuJoCo, both
+robots, the arm's coupling figure; about 10 s); each claim is a test case asserting its verdict. Claims our runtime does not reproduce yet are
 strict ``xfail`` with the reason: they turn
 into failures the day they start to pass, so the list stays honest. The rest checks the
 machinery: determinism, the theory against the compiler's model, the runner, the CLI.
@@ -23,32 +24,86 @@ from ctl_lang.reproduce import claims as cl
 from ctl_lang.reproduce import reproduce, select_claims, theory
 from ctl_lang.reproduce.analysis import overshoot, rise_time
 from ctl_lang.reproduce.runner import Run, experiment_text, run_all, run_one
+from ctl_lang.reproduce.spatial import spatial_claims
 
 # Claims the runtime does not reproduce today, each with why (none at present).
 KNOWN_GAPS: dict[str, str] = {}
+SPATIAL = [c.id for c in spatial_claims()]
+PLANAR = [c.id for c in cl.CLAIMS if c.id not in SPATIAL]
 
 
 @pytest.fixture(scope="module")
 def full(tmp_path_factory):
-    """The full reproduction, with report and figures, run once for the module."""
+    """The full reproduction of the planar claims, with report and figures, run once."""
     out = tmp_path_factory.mktemp("reproduce")
-    return reproduce(str(out), quick=False, workers=2)
+    return reproduce(str(out), quick=False, workers=2, claim_ids=PLANAR)
 
 
-@pytest.mark.parametrize("claim_id", [c.id for c in cl.CLAIMS])
+@pytest.fixture(scope="module")
+def spatial_quick(tmp_path_factory):
+    """The spatial claims in --quick mode (MuJoCo, arm point and arm ur5e), with the report."""
+    out = tmp_path_factory.mktemp("reproduce_spatial")
+    return reproduce(str(out), quick=True, workers=2, claim_ids=SPATIAL, figures=False)
+
+
+@pytest.mark.parametrize("claim_id", PLANAR)
 def test_claim_within_tolerance(full, claim_id):
-    result = next(r for r in full.results if r.claim.id == claim_id)
+    _assert_holds(full, claim_id)
+
+
+@pytest.mark.parametrize("claim_id", SPATIAL)
+def test_spatial_claim_within_tolerance_in_quick_mode(spatial_quick, claim_id):
+    _assert_holds(spatial_quick, claim_id)
+
+
+def _assert_holds(reproduction, claim_id):
+    result = next(r for r in reproduction.results if r.claim.id == claim_id)
     if claim_id in KNOWN_GAPS:
         assert not result.verdict.passed, f"claim {claim_id} holds now: drop it from KNOWN_GAPS"
         pytest.xfail(KNOWN_GAPS[claim_id])
     assert result.verdict.passed, f"{claim_id}: {result.to_json()}"
 
 
-def test_every_claim_is_judged_on_runs_that_took_place(full):
-    for run in full.runs.values():
+@pytest.mark.parametrize("which", ["full", "spatial_quick"])
+def test_every_claim_is_judged_on_runs_that_took_place(which, request):
+    reproduction = request.getfixturevalue(which)
+    for run in reproduction.runs.values():
         assert run.ok, f"{run.run.key}: {run.error}"
-    for r in full.results:
+    for r in reproduction.results:
         assert r.verdict.simulated is not None, r.claim.id
+
+
+def test_spatial_rows_run_on_both_robots(spatial_quick):
+    """Each spatial experiment ran with `arm point` and with `arm ur5e` (the plan says which),
+    the coupling figure with both servos, and the report lists every row and run."""
+    arms = {}
+    for data in spatial_quick.runs.values():
+        if data.run.bench:
+            assert {m["servo"] for m in data.moves} == {"computed_torque", "independent"}
+            continue
+        assert data.plan["world"]["space"] == "spatial"
+        arms.setdefault(data.run.program.split("_")[0], set()).add(data.plan["robot"]["arm"])
+    assert arms == {k: {"point", "ur5e"} for k in ("wall3d", "contour3d", "insertion3d")}
+    text = Path(spatial_quick.report).read_text(encoding="utf-8")
+    for claim_id in SPATIAL:
+        assert f"| {claim_id} | " in text
+    assert "coupling_figure([P[1]], (0, 1, 2))" in text  # the bench's command, as printed
+
+
+def test_spatial_experiments_differ_only_in_the_arm():
+    """NAME_point.ctl and NAME_ur5e.ctl are one program: the same text but for comments and
+    the `arm` line, so the two rows of a claim compare the robots and nothing else."""
+    import re
+
+    def body(name):
+        text = experiment_text(name)
+        text = re.sub(r"#[^\n]*", "", text)
+        return re.sub(r"\barm (point|ur5e)\b", "arm ?", text)
+
+    for kind in ("wall3d", "contour3d", "insertion3d"):
+        assert "arm point" in experiment_text(f"{kind}_point.ctl")
+        assert "arm ur5e" in experiment_text(f"{kind}_ur5e.ctl")
+        assert body(f"{kind}_point.ctl") == body(f"{kind}_ur5e.ctl"), kind
 
 
 def test_report_and_figures_are_written(full):
@@ -138,8 +193,8 @@ def test_experiments_ship_as_package_data_and_are_ctl_programs():
 
     names = sorted(p.name for p in resources.files("ctl_lang.reproduce.experiments").iterdir()
                    if p.name.endswith(".ctl"))
-    assert len(names) == 7
-    used = sorted({r.program for r in cl.runs_for(cl.CLAIMS, quick=False)})
+    assert len(names) == 13  # 7 planar, 3 spatial programs x 2 robots
+    used = sorted({r.program for r in cl.runs_for(cl.CLAIMS, quick=False) if not r.bench})
     assert used == names
     for name in names:
         assert experiment_text(name).lstrip().startswith("#")

@@ -6,7 +6,8 @@ Each :class:`Claim` names a result of the paper (§2, §3, §5), the runs it nee
 :class:`Verdict`: what our theory says (the compiler's predictions, or the paper's linear model
 evaluated by :mod:`ctl_lang.reproduce.theory` and the compiler's stability module), what our
 simulation did, the relative error against the claim's reference and whether the claim holds
-within its stated tolerance.
+within its stated tolerance. Claims 1-12 are the paper's planar experiments; 13-17 the same
+results in six directions on the ideal robot and on the arm (:mod:`.spatial`).
 
 ``--quick`` keeps every claim but runs smaller sweeps (fewer insertion poses, shorter contours).
 """
@@ -684,6 +685,12 @@ CLAIMS: tuple[Claim, ...] = (
           3.0, "§5.3", "all |tilt| <= 3° succeed", "deg",
           _insertion_runs, _judge_insertion),
 )
+
+# The spatial rows, 13a-17b (spatial.py): six directions in the MuJoCo worlds, on `arm point`
+# and on `arm ur5e`, and the arm's coupling figure. Imported here, below the classes they use.
+from .spatial import spatial_claims  # noqa: E402
+
+CLAIMS = CLAIMS + spatial_claims()
 
 
 def claim_ids() -> list[str]:

@@ -4,8 +4,11 @@
 An experiment run is a :class:`Run`: one program of ``reproduce/experiments/`` and the ``-p``
 overrides it runs with (world parameters are params of the program, so they are overridden the
 same way). :func:`run_all` compiles and executes every run through the public pipeline —
-``compile_program`` then ``execute`` on the pymunk world — in a process pool over the
-machine's cores, and returns each run's trace as numpy columns in a :class:`RunData`.
+``compile_program`` then ``execute`` on the world of the program's space, as ``ctl run`` picks
+it (pymunk for a planar world, MuJoCo for a spatial one) — in a process pool over the
+machine's cores, and returns each run's trace as numpy columns in a :class:`RunData`. A run
+with ``bench`` set is no program but a measurement of ctl_lang's own (the arm's coupling
+figure, :mod:`.spatial`), run in the same pool.
 
 Runs are independent and seeded, so the same runs give the same numbers whatever the number of
 workers or the order in which they finish.
@@ -45,11 +48,16 @@ class Run:
     task: Optional[str] = None
     seed: int = 0
     cost: float = 1.0
+    bench: Optional[str] = None  # not a program: a measurement spatial.run_bench makes ("coupling")
 
     def command_line(self) -> str:
         """The equivalent ``ctl run`` command, for the report: it runs as printed from the
         current folder (the experiment's path relative to it when it lies below, else absolute)."""
         import shlex
+
+        if self.bench:
+            from .spatial import bench_command
+            return bench_command(self)
 
         path = experiment_path(self.program)
         relative = os.path.relpath(path)
@@ -99,7 +107,17 @@ def _columns(trace) -> dict[str, np.ndarray]:
     """The executor's trace as a dict of float arrays (the numeric columns of DESIGN.md §7)."""
     from ..runtime.trace import NUMERIC_COLUMNS
 
-    return {name: np.array(trace[name], dtype=float) for name in NUMERIC_COLUMNS}
+    names = getattr(trace, "numeric", NUMERIC_COLUMNS)  # a spatial trace has six directions
+    return {name: np.array(trace[name], dtype=float) for name in names}
+
+
+def _backend_for(plan):
+    """The simulator ``ctl run`` picks for the plan's space: pymunk (planar) or MuJoCo (spatial)."""
+    if getattr(plan.world, "space", "planar") == "spatial":
+        from ..backends.mujoco_world import MujocoBackend
+        return MujocoBackend()
+    from ..backends.pymunk_world import PymunkBackend
+    return PymunkBackend()
 
 
 def run_one(run: Run) -> RunData:
@@ -107,12 +125,13 @@ def run_one(run: Run) -> RunData:
     from .. import compile_program, execute
     from ..errors import CtlError
 
+    if run.bench:
+        from .spatial import run_bench
+        return run_bench(run)
     started = time.perf_counter()
     data = RunData(run)
     backend = None
     try:
-        from ..backends.pymunk_world import PymunkBackend
-
         text = experiment_text(run.program)
         path = experiment_path(run.program)
         if run.task is None:
@@ -124,7 +143,7 @@ def run_one(run: Run) -> RunData:
 
             plan = lower(check(parse(text, path), text, path), dict(run.overrides), run.task)
         data.plan = plan.to_json()
-        backend = PymunkBackend()
+        backend = _backend_for(plan)
         result = execute(plan, backend, seed=run.seed, watchdog=0, delay=EXECUTOR_DELAY)
         data.trace = _columns(result.trace)
         data.outcome, data.message = result.outcome, result.message or ""
