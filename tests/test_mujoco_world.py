@@ -493,3 +493,18 @@ def test_insertion3d_peg_beside_the_hole_lands_on_the_plate():
     backend = make("insertion3d", params={"offset": (35.0, 0.0)}, rate=100.0)
     assert abs(insert(backend, ticks=300)) < 0.05  # it stays at the mouth's level
     assert backend.read().wrench.fz > 15.0
+
+
+def test_physics_blowing_up_is_a_safe_stop_and_writes_no_log(tmp_path, monkeypatch):
+    """MuJoCo resets a state whose values blow up (and by default appends a warning to
+    MUJOCO_LOG.TXT in the current folder); the backend raises BackendFault instead, so the run
+    stops with the cause named, and no log file appears."""
+    monkeypatch.chdir(tmp_path)
+    backend = make()
+    run(backend, ticks=2)
+    backend.data.qvel[:] = 1e12  # beyond MuJoCo's limit for a sane velocity
+    with pytest.raises(BackendFault) as fault:
+        backend.step()
+    assert fault.value.kind == "simulation unstable"
+    assert "unstable" in fault.value.message and "degree of freedom" in fault.value.message
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

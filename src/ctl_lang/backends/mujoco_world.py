@@ -91,6 +91,35 @@ from scipy.linalg import expm
 from .base import BackendError, BackendFault, BackendOptions, IDENTITY, Pose6, State6, Twist6, Wrench6
 from .mujoco_scenes import CONTACT_CLASS, Scene, build_scene
 
+def _quiet_warning(text) -> None:
+    """MuJoCo's warnings go nowhere (by default it appends them to MUJOCO_LOG.TXT in the current
+    folder); the backend reads the warning counters instead (:func:`_unstable`)."""
+
+
+mujoco.set_mju_user_warning(_quiet_warning)
+
+# the warnings that mean the physics blew up (MuJoCo then resets the state silently)
+_BLOWUPS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS,
+            mujoco.mjtWarning.mjWARN_BADCTRL)
+
+
+def _warning_counts(data) -> tuple:
+    return tuple(int(data.warning[w].number) for w in _BLOWUPS)
+
+
+def _unstable(data, seen: tuple) -> Optional[str]:
+    """A message when the physics went unstable since ``seen`` (NaN, inf or huge values in the
+    state or the controls), else None: the run must stop rather than go on from a reset state."""
+    for w, before in zip(_BLOWUPS, seen):
+        stat = data.warning[w]
+        if int(stat.number) > before:
+            what = {mujoco.mjtWarning.mjWARN_BADQACC: "accelerations", mujoco.mjtWarning.mjWARN_BADQVEL: "velocities",
+                    mujoco.mjtWarning.mjWARN_BADQPOS: "positions", mujoco.mjtWarning.mjWARN_BADCTRL: "controls"}[w]
+            return (f"the physics went unstable: non-finite or huge {what} at degree of freedom {int(stat.lastinfo)} "
+                    f"(t = {float(data.time):.3f} s); the robot was stopped")
+    return None
+
+
 __all__ = ["MujocoBackend", "FlangeDriver", "PointDriver", "load_driver", "DEFAULT_DAMPING"]
 
 MM = 1e-3
@@ -383,6 +412,7 @@ class MujocoBackend:
         self._noise_block: list[float] = []
         self._noise_at = 0
         self._tick = 0
+        self._warnings_seen = _warning_counts(self.data)
         self._twist = (0.0,) * 6
         self._p_d = [0.0, 0.0, 0.0]  # tip setpoint p_WEd, m
         self._R_d = list(IDENTITY)  # R_WEd, row-major
@@ -444,6 +474,10 @@ class MujocoBackend:
             driver.control(model, data)
             mujoco.mj_step(model, data, self._n)
         self._tick += 1
+        unstable = _unstable(data, self._warnings_seen)
+        if unstable:
+            self._warnings_seen = _warning_counts(data)
+            raise BackendFault("simulation unstable", unstable)
         # mj_step leaves the kinematics of the state before its last integration: bring the
         # poses, joint axes and velocities the readings use up to date (not the dynamics)
         mujoco.mj_kinematics(model, data)
