@@ -1,10 +1,10 @@
 # bench_spatial.py - how fast six directions run: contour3d real-time factor, 6-D tick cost on `null`
 """Speed of the spatial runtime (figures for the README; not a test).
 
-1. ``programs/contour3d.ctl`` (``arm point``) on the MuJoCo world: robot time / wall time of
-   ``execute`` (best of ``--repeat``), beside the same MuJoCo model stepped as many periods by a
-   bare loop (reset, then read/command/step with a constant twist, no interpreter): the ratio
-   says what the executor adds to the physics. Target: >= 50x real time.
+1. ``programs/contour3d.ctl`` on the MuJoCo world, on ``arm point`` and on ``arm ur5e``: robot
+   time / wall time of ``execute`` (best of ``--repeat``), beside a bare loop that replays the
+   run's own commanded twists on a fresh backend (the same physics and contacts, no
+   interpreter): the ratio says what the executor adds. Targets: >= 50x (point), >= 30x (arm).
 2. The executor's own cost per tick in six directions on the ``null`` backend (a 6-D move: three
    force directions decoupled by a full compliance block, a velocity direction, a tracked frame
    turning about z, two `until` lines with a `for` timer, the 53-column trace row), beside a
@@ -57,30 +57,42 @@ move compliantly in f {
 
 # ---- 1. contour3d on MuJoCo -------------------------------------------------------------------
 
-def rtf_contour3d(repeat: int):
+def rtf_contour3d(repeat: int, arm: str = "point"):
+    """(robot time, wall time of execute, ticks, wall time of the bare replay): the replay sends
+    the executor's own commanded twists, recorded during the run, to a fresh backend — the same
+    physics, contacts included, with no interpreter."""
     from ctl_lang.backends.mujoco_world import MujocoBackend
-    plan = compile_program(CONTOUR3D.read_text(encoding="utf-8"), str(CONTOUR3D))
+    text = CONTOUR3D.read_text(encoding="utf-8")
+    if arm != "point":
+        text = text.replace("arm point ", f"arm {arm} ", 1)
+    plan = compile_program(text, str(CONTOUR3D))
     best = None
     for _ in range(repeat):
         backend = MujocoBackend()
+        sent = []
+        command = backend.command
+
+        def record(twist, command=command, sent=sent):
+            sent.append(twist)
+            command(twist)
+        backend.command = record
         t0 = time.perf_counter()
         result = execute(plan, backend, watchdog=0)
         wall = time.perf_counter() - t0
         assert result.outcome == "done", result.message
         if best is None or wall < best[1]:
-            best = (result.sim_time, wall, len(result.trace))
-    sim, wall, ticks = best
-    # the bare loop: the same model, as many periods, a constant twist along the edge
+            best = (result.sim_time, wall, len(result.trace), list(sent))
+    sim, wall, ticks, sent = best
     bare = None
     for _ in range(repeat):
         backend = MujocoBackend()
         backend.reset(BackendOptions(robot=plan.robot, world=plan.world))
-        twist = Twist6(10.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        read, command, step = backend.read, backend.command, backend.step
         t0 = time.perf_counter()
-        for _ in range(ticks):
-            backend.read()
-            backend.command(twist)
-            backend.step()
+        for twist in sent:
+            read()
+            command(twist)
+            step()
         wall_bare = time.perf_counter() - t0
         bare = wall_bare if bare is None else min(bare, wall_bare)
     return sim, wall, ticks, bare
@@ -193,11 +205,13 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     print(f"bench_spatial.py, python {sys.version.split()[0]}")
-    sim, wall, ticks, bare = rtf_contour3d(args.repeat)
-    print(f"contour3d (arm point, MuJoCo): {sim:.1f} s of robot time in {wall:.2f} s: {sim / wall:.0f}x real time "
-          f"(target >= 50x); {ticks} ticks, {wall / ticks * 1e6:.0f} us a tick")
-    print(f"  bare MuJoCo loop, same model, {ticks} periods: {bare:.2f} s, {sim / bare:.0f}x real time; "
-          f"executor run / bare loop = {wall / bare:.2f}")
+    for arm, target in (("point", 50), ("ur5e", 30)):
+        sim, wall, ticks, bare = rtf_contour3d(args.repeat, arm)
+        print(f"contour3d (arm {arm}, MuJoCo): {sim:.1f} s of robot time in {wall:.2f} s: {sim / wall:.0f}x real "
+              f"time (target >= {target}x); {ticks} ticks, {wall / ticks * 1e6:.0f} us a tick")
+        print(f"  bare replay of the same twists on the same model: {bare:.2f} s, {sim / bare:.0f}x real time; "
+              f"executor run / bare loop = {wall / bare:.2f} ({(wall - bare) / ticks * 1e6:.0f} us a tick of "
+              f"interpreter)")
     ex = per_tick_executor(args.repeat)
     hand = per_tick_hand(args.repeat)
     print(f"6-D tick on null: executor mean {statistics.mean(ex):.1f} us, median {statistics.median(ex):.1f}, "

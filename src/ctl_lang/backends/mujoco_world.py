@@ -103,16 +103,19 @@ _BLOWUPS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, 
             mujoco.mjtWarning.mjWARN_BADCTRL)
 
 
-def _warning_counts(data) -> tuple:
-    return tuple(int(data.warning[w].number) for w in _BLOWUPS)
+def _warning_counts(data) -> int:
+    return sum(int(data.warning[w].number) for w in _BLOWUPS)
 
 
-def _unstable(data, seen: tuple) -> Optional[str]:
-    """A message when the physics went unstable since ``seen`` (NaN, inf or huge values in the
-    state or the controls), else None: the run must stop rather than go on from a reset state."""
-    for w, before in zip(_BLOWUPS, seen):
-        stat = data.warning[w]
-        if int(stat.number) > before:
+def _unstable(data, seen: int, stats) -> Optional[str]:
+    """A message when the physics went unstable since ``seen`` blow-up warnings (NaN, inf or
+    huge values in the state or the controls), else None: the run must stop rather than go on
+    from the state MuJoCo resets to. ``stats``: the MjWarningStat views of :data:`_BLOWUPS`."""
+    a, b, c, d = stats
+    if a.number + b.number + c.number + d.number <= seen:
+        return None
+    for w, stat in zip(_BLOWUPS, stats):
+        if int(stat.number):
             what = {mujoco.mjtWarning.mjWARN_BADQACC: "accelerations", mujoco.mjtWarning.mjWARN_BADQVEL: "velocities",
                     mujoco.mjtWarning.mjWARN_BADQPOS: "positions", mujoco.mjtWarning.mjWARN_BADCTRL: "controls"}[w]
             return (f"the physics went unstable: non-finite or huge {what} at degree of freedom {int(stat.lastinfo)} "
@@ -413,6 +416,7 @@ class MujocoBackend:
         self._noise_at = 0
         self._tick = 0
         self._warnings_seen = _warning_counts(self.data)
+        self._warning_stats = tuple(self.data.warning[w] for w in _BLOWUPS)
         self._twist = (0.0,) * 6
         self._p_d = [0.0, 0.0, 0.0]  # tip setpoint p_WEd, m
         self._R_d = list(IDENTITY)  # R_WEd, row-major
@@ -474,7 +478,7 @@ class MujocoBackend:
             driver.control(model, data)
             mujoco.mj_step(model, data, self._n)
         self._tick += 1
-        unstable = _unstable(data, self._warnings_seen)
+        unstable = _unstable(data, self._warnings_seen, self._warning_stats)
         if unstable:
             self._warnings_seen = _warning_counts(data)
             raise BackendFault("simulation unstable", unstable)

@@ -151,12 +151,15 @@ class SpatialRunner(_Runner):
         idx = np.array(force_idx)
         state = {"key": None, "rows": None}
 
-        def rows(R_rel: tuple, offset) -> list:
+        def rows(R_rel: tuple, offset):
+            """C_FF as rows, or as its diagonal (a tuple) when it has no off-diagonal terms."""
             key = state["key"]
             if key is not None:
                 Rk, ok = key
-                if (max(abs(a - b) for a, b in zip(R_rel, Rk)) < _RECOMPUTE
-                        and (offset is None or max(abs(a - b) for a, b in zip(offset, ok)) < 1.0)):
+                # a small turn δ changes the off-diagonal elements 1, 2, 5 by −δz, δy, −δx
+                if (abs(R_rel[1] - Rk[1]) + abs(R_rel[2] - Rk[2]) + abs(R_rel[5] - Rk[5]) < _RECOMPUTE
+                        and (offset is None or abs(offset[0] - ok[0]) + abs(offset[1] - ok[1])
+                             + abs(offset[2] - ok[2]) < 1.0)):
                     return state["rows"]
             C = tip
             if offset is not None:  # about the frame origin: S(o − tip)ᵀ·C·S(o − tip)
@@ -167,7 +170,11 @@ class SpatialRunner(_Runner):
             Rb = np.zeros((6, 6))
             Rb[:3, :3] = Rb[3:, 3:] = np.reshape(R_rel, (3, 3))
             C = Rb.T @ C @ Rb
-            state["rows"] = C[np.ix_(idx, idx)].tolist()
+            block = C[np.ix_(idx, idx)]
+            off = block - np.diag(np.diag(block))
+            scale = float(np.max(np.abs(np.diag(block))))
+            state["rows"] = (tuple(np.diag(block).tolist()) if not np.any(np.abs(off) > 1e-12 * scale)
+                             else block.tolist())
             state["key"] = (R_rel, offset if offset is not None else (0.0, 0.0, 0.0))
             return state["rows"]
         return rows
@@ -339,9 +346,13 @@ class SpatialRunner(_Runner):
                         offset = (-(R[0] * rx + R[3] * ry + R[6] * rz), -(R[1] * rx + R[4] * ry + R[7] * rz),
                                   -(R[2] * rx + R[5] * ry + R[8] * rz))
                     Cff = decouple(R_rel, offset)
-                    for k, i in enumerate(force_idx):
-                        row = Cff[k]
-                        u[i] = sum(c * gj for c, gj in zip(row, g))
+                    if type(Cff) is tuple:  # the block is diagonal here: no coupling to undo
+                        for k, i in enumerate(force_idx):
+                            u[i] = Cff[k] * g[k]
+                    else:
+                        for k, i in enumerate(force_idx):
+                            row = Cff[k]
+                            u[i] = sum(c * gj for c, gj in zip(row, g))
                 else:
                     for k, i in enumerate(force_idx):
                         u[i] = diag[k] * g[k]
