@@ -43,7 +43,7 @@ def full(tmp_path_factory):
 def spatial_quick(tmp_path_factory):
     """The spatial claims in --quick mode (MuJoCo, arm point and arm ur5e), with the report."""
     out = tmp_path_factory.mktemp("reproduce_spatial")
-    return reproduce(str(out), quick=True, workers=2, claim_ids=SPATIAL, figures=False)
+    return reproduce(str(out), quick=True, workers=2, claim_ids=SPATIAL)
 
 
 @pytest.mark.parametrize("claim_id", PLANAR)
@@ -88,6 +88,13 @@ def test_spatial_rows_run_on_both_robots(spatial_quick):
     for claim_id in SPATIAL:
         assert f"| {claim_id} | " in text
     assert "coupling_figure([P[1]], (0, 1, 2))" in text  # the bench's command, as printed
+    assert spatial_quick.figures == ("arm.png",)  # the planar figures have no runs here
+    folder = Path(spatial_quick.report).parent
+    assert (folder / "arm.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    drawn = (folder / "arm.csv").read_text(encoding="utf-8")
+    for series in ("arm point: 90 %", "arm ur5e: 90 %", "ctl compile (tick by tick)", "arm ur5e: inserted",
+                   "computed torque", "independent"):
+        assert series in drawn, series
 
 
 def test_spatial_experiments_differ_only_in_the_arm():

@@ -10,7 +10,9 @@
 * ``properties.png`` — moving workpiece with and without feedforward, a step disturbance in the
   actuation, and the static limit cycle of a finite position resolution (§3.2-3.6);
 * ``loops.png`` — Bode and Nyquist plots of the designed loops (the compiler's discrete model,
-  :mod:`.loops`) with their gain and phase margins.
+  :mod:`.loops`) with their gain and phase margins;
+* ``arm.png`` — the spatial rows on ``arm point`` and ``arm ur5e``: force step, contour error,
+  insertion map, the arm's coupling figure (drawn by :func:`.spatial.write_figure`).
 
 Beside every figure, ``NAME.csv`` holds the data drawn in it (one row per point: panel, series,
 axis labels, x, y), so a number read off a figure can be checked. A figure whose runs are
@@ -373,10 +375,13 @@ def _save(fig, folder: Path, name: str) -> str:
 
 def write_figures(folder: Path, runs: dict, quick: bool) -> list[str]:
     """Draw every figure whose runs are present into ``folder``; returns the file names."""
+    from .spatial import write_figure as spatial_figure  # arm.png: the spatial rows, both robots
+
     out = []
     for make in (lambda: _position_step(runs, folder), lambda: _force_pi(runs, folder),
                  lambda: _contour(runs, folder, quick), lambda: _insertion(runs, folder, quick),
-                 lambda: _properties(runs, folder), lambda: _loops(runs, folder, quick)):
+                 lambda: _properties(runs, folder), lambda: _loops(runs, folder, quick),
+                 lambda: spatial_figure(runs, folder, quick)):
         name = make()
         if name:
             out.append(name)

@@ -21,7 +21,7 @@ Every program exists twice in ``experiments/`` (``NAME_point.ctl``, ``NAME_ur5e.
 same text but for the ``arm`` line, so each run's command in the report runs as printed.
 The coupling figure is no program: it is a *bench* run (``Run.bench``), executed by
 :func:`run_bench` in the same worker pool. ``--quick`` keeps every claim with smaller sets:
-the contour up to the end of the concave arc, the insertion map's corners only, the coupling
+the contour up to the end of the concave arc, four starts of the insertion map, the coupling
 figure at its far pose only.
 
 :mod:`.claims` registers these claims at its end (``CLAIMS`` = the planar ones +
@@ -40,7 +40,7 @@ from . import analysis as an
 from .runner import Run, RunData
 
 __all__ = ["spatial_claims", "ROBOTS", "INSERTION3D_VARY", "insertion3d_grid", "run_bench",
-           "bench_command", "contour3d_arc_errors"]
+           "bench_command", "contour3d_arc_errors", "tilt_angle", "write_figure"]
 
 ROBOTS = ("point", "ur5e")
 PRESS = 20.0  # N: the force of the wall3d runs
@@ -80,8 +80,9 @@ def approach_run(arm: str) -> Run:
 
 
 def contour_run(arm: str, quick: bool) -> Run:
-    # --quick stops 100 mm into the third arc: the convex and the concave arc are both measured
-    length = 800 if quick else 1100
+    # --quick stops near the end of the concave arc (at 702 mm): the first convex arc and the
+    # concave one are both measured, 40 mm clear of their joins
+    length = 700 if quick else 1100
     return _run(f"contour3d_{arm}", _program("contour3d", arm), length / CONTOUR_SPEED * _ARM_COST[arm],
                 speed=f"{CONTOUR_SPEED} mm/s", length=f"{length} mm")
 
@@ -403,3 +404,143 @@ def spatial_claims() -> tuple:
               "response", "coupled", "§4", "> 2 × computed torque's", "%",
               lambda q: [coupling_run(q)], _judge_coupling_independent),
     )
+
+
+# ---- the figure --------------------------------------------------------------------------------
+
+_COLOURS = {"point": "#1f4e9c", "ur5e": "#d1731c", "computed_torque": "#1f4e9c", "independent": "#b22"}
+
+
+def write_figure(runs: dict, folder, quick: bool):
+    """``arm.png``: the spatial rows on both robots (force step, contour error, insertion map,
+    coupling figure), with the data as ``arm.csv`` beside it; None when no spatial run is there."""
+    from . import figures
+
+    def get(key):
+        d = runs.get(key)
+        return d if d is not None and d.ok and d.trace else None
+
+    steps = {arm: get(step_run(arm).key) for arm in ROBOTS}
+    contours = {arm: get(contour_run(arm, quick).key) for arm in ROBOTS}
+    coupling = get(coupling_run(quick).key)
+    inserts = {arm: [(p, get(insertion_run(arm, *p).key)) for p in insertion3d_grid(quick)] for arm in ROBOTS}
+    if not any(steps.values()) and not any(contours.values()) and coupling is None \
+            and not any(d for v in inserts.values() for _, d in v):
+        return None
+    plt = figures._plt()
+    fig, ((a, b), (c, d)) = plt.subplots(2, 2, figsize=(11, 7.4))
+    _draw_steps(a, steps)
+    _draw_contours(b, contours)
+    _draw_insertions(c, inserts)
+    _draw_coupling(d, coupling)
+    fig.tight_layout()
+    return figures._save(fig, folder, "arm.png")
+
+
+def _draw_steps(ax, steps) -> None:
+    predicted = None
+    for arm, data in steps.items():
+        if data is None:
+            continue
+        tr = data.trace
+        press = _first_direction(data)
+        predicted = press.get("predictions", {}).get("rise_time_90")
+        rise = an.rise_time(tr["t"], tr["fz"], press["setpoint"], t0=float(tr["t"][0]))
+        ax.plot(tr["t"] - tr["t"][0], tr["fz"], color=_COLOURS[arm], lw=1.6,
+                label=f"arm {arm}: 90 % at {rise:.3f} s")
+        ax.axhline(0.9 * press["setpoint"], color="0.7", lw=0.6, ls=":")
+    if predicted is not None:
+        ax.axvline(predicted, color="0.3", lw=0.8, ls="--", label=f"ctl compile: 90 % at {predicted:.3f} s")
+    ax.set_xlim(0, 1.5)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("z force on the table (N)")
+    ax.set_title(f"A. wall3d: force step of {PRESS:g} N, designed PI", loc="left", fontsize=9)
+    _legend(ax, loc="lower right", fontsize=7.5)
+
+
+def _first_direction(data: RunData) -> dict:
+    from .claims import _force_direction
+
+    return _force_direction(data, 0, "z")
+
+
+def _draw_contours(ax, contours) -> None:
+    from ..backends.worlds import build_world
+    from ..compiler.plan import WorldPlan
+
+    edge = build_world(WorldPlan(name="contour"))
+    drawn = None
+    for arm, data in contours.items():
+        if data is None:
+            continue
+        tr = data.trace
+        follow = tr["move"] == tr["move"][-1]
+        s = np.array([edge.arc_length(p) for p in zip(tr["x"][follow].tolist(), tr["y"][follow].tolist())])
+        ax.plot(s, tr["sp_y"][follow] - tr["fy"][follow], color=_COLOURS[arm], lw=1.0, alpha=0.85,
+                label=f"arm {arm}")
+        drawn = data
+    if drawn is not None:
+        contour = _contour_prediction(drawn.plan)
+        if contour.get("force_error_convex") is None:
+            contour = _ideal_prediction(drawn.run)
+        convex, concave = contour.get("force_error_convex"), contour.get("force_error_concave")
+        arcs = [p for p in edge.pieces if p.kind == "arc"]
+        first = True
+        for piece in arcs:
+            level = convex if edge.piece_at(piece.s0 + piece.length / 2) == "convex" else concave
+            if level is None:
+                continue
+            ax.hlines(level, piece.s0, piece.s0 + piece.length, colors="0.2", linestyles="--", lw=0.9,
+                      label="ctl compile (tick by tick)" if first else None)
+            first = False
+    ax.set_xlabel("arc length along the edge (mm)")
+    ax.set_ylabel("setpoint − y force (N)")
+    ax.set_title(f"B. contour3d at {CONTOUR_SPEED} mm/s: force error on the edge", loc="left", fontsize=9)
+    _legend(ax, loc="lower left", fontsize=7.5)
+
+
+def _draw_insertions(ax, inserts) -> None:
+    shift = {"point": -0.35, "ur5e": 0.35}
+    for arm, points in inserts.items():
+        done = [(p, d) for p, d in points if _inserted(d)]
+        failed = [(p, d) for p, d in points if d is not None and not _inserted(d)]
+        offsets = sorted({p[2] for p, _ in points})
+        lift = {o: 0.3 * (k - (len(offsets) - 1) / 2) for k, o in enumerate(offsets)}
+        for group, marker, label in ((done, "o", "inserted"), (failed, "X", "not inserted")):
+            if not group:
+                continue
+            xs = [p[0] + shift[arm] for p, _ in group]
+            ys = [p[1] + lift[p[2]] for p, _ in group]
+            ax.scatter(xs, ys, marker=marker, s=46 if marker == "o" else 70, color=_COLOURS[arm],
+                       facecolors=_COLOURS[arm] if marker == "X" else "none", label=f"arm {arm}: {label}")
+    offsets = sorted({p[2] for points in inserts.values() for p, _ in points})
+    ax.set_xlabel("start tilt about x (deg); left: arm point, right: arm ur5e")
+    ax.set_ylabel("start tilt about y (deg)" + (f"; offset {offsets[0]:g} mm lower, {offsets[-1]:g} mm higher"
+                                                if len(offsets) > 1 else f"; offset {offsets[0]:g} mm" if offsets else ""))
+    ax.set_title("C. insertion3d: the map (38 mm deep = inserted)", loc="left", fontsize=9)
+    ax.set_xlim(-4.2, 4.2)
+    ax.set_ylim(-4.2, 4.2)
+    _legend(ax, loc="upper left", fontsize=7, ncol=2)
+
+
+def _draw_coupling(ax, coupling) -> None:
+    if coupling is None:
+        ax.set_title("D. coupling figure: not run", loc="left", fontsize=9)
+        return
+    for servo in ("computed_torque", "independent"):
+        steps = [m for m in coupling.moves if m["servo"] == servo]
+        ax.plot(range(len(steps)), [100 * m["coupling"] for m in steps], "o-", color=_COLOURS[servo], lw=1.0,
+                label=servo.replace("_", " "))
+        ticks = [f"{m['direction']} @ {1000 * m['pose'][0]:.0f},{1000 * m['pose'][1]:.0f}" for m in steps]
+    ax.axhline(100 * COUPLING_BOUND, color="0.4", lw=0.8, ls=":")
+    ax.set_xticks(range(len(ticks)))
+    ax.set_xticklabels(ticks, rotation=40, ha="right", fontsize=7)
+    ax.set_xlabel("10 N step: direction @ flange x,y (mm, base frame)")
+    ax.set_ylabel("largest response of the other five (% of step)")
+    ax.set_title("D. arm ur5e: coupling between task directions (dotted: 5 %)", loc="left", fontsize=9)
+    _legend(ax, loc="upper left", fontsize=7.5)
+
+
+def _legend(ax, **options) -> None:
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**options)

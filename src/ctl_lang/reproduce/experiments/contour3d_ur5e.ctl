@@ -1,6 +1,6 @@
 # contour3d_ur5e.ctl — follow the S-edge of contour3d (paper §5.2, Fig. 12, in six directions)
 # on the six-joint arm (arm ur5e): 10 N against the edge, 5 N down on the table, the frame
-# tracked about z. `length` ends the run early (--quick stops after the concave arc).
+# tracked about z. `length` ends the run early (--quick stops at the end of the concave arc).
 # contour3d_point.ctl is the same program on the ideal robot.
 param speed = 10 mm/s
 param length = 1100 mm
