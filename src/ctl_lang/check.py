@@ -1087,6 +1087,10 @@ class _Checker:
     def visit_Not(self, node: ast.Not, scope) -> None:
         self.visit(node.operand, scope)
 
+    def visit_Held(self, node: ast.Held, scope) -> None:
+        self.visit(node.cond, scope)
+        self.expect(node.duration, DURATION, scope, "a `for` duration")
+
     def visit_Compare(self, node: ast.Compare, scope) -> None:
         sides = []
         for side in (node.left, node.right):
@@ -1145,6 +1149,8 @@ _FLIP = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}
 
 
 def _views(cond: ast.Node, checker: _Checker, scope) -> tuple[bool, bool]:
+    if isinstance(cond, ast.Held):  # held for a while: true when its condition is (from then on)
+        return _views(cond.cond, checker, scope)
     if isinstance(cond, ast.Not):
         ever, always = _views(cond.operand, checker, scope)
         return (not always, not ever)

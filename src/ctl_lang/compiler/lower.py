@@ -801,6 +801,12 @@ class Lowerer:
     def visit_Not(self, node: ast.Not, scope: _Scope) -> ast.Not:
         return ast.Not(self.visit(node.operand, scope), node.span)
 
+    def visit_Held(self, node: ast.Held, scope: _Scope) -> ast.Held:
+        """``cond for D``: the duration becomes a constant in s for the runtime's timer."""
+        seconds = self._number(node.duration, scope.values, (TIME,), "the `for` duration")
+        return ast.Held(self.visit(node.cond, scope), ast.Quantity(seconds, "s", f"{seconds:g}", node.duration.span),
+                        node.span)
+
     # ---- move analysis: warnings and move-level predictions ------------------------------------
 
     def _limit_words(self, kind: str, value: float, unit: str) -> str:

@@ -171,7 +171,7 @@ class UntilPlan:
     @property
     def text(self) -> str:
         suffix = f" for {self.duration:g} s" if self.duration else ""
-        return cond_text(self.cond) + suffix
+        return cond_text(self.cond, tail=bool(suffix)) + suffix
 
     def to_json(self) -> dict:
         return {"line": self.line, "col": self.col, "condition": self.text,

@@ -19,7 +19,10 @@ Measurements (DESIGN.md §2), all in canonical units:
 =====================  ======================================================================
 
 A line with ``for D`` fires when its condition has been true at every tick for at least ``D``
-(from the first tick it was seen true). The first line in source order that fires wins.
+(from the first tick it was seen true). A ``for`` inside a condition (``a for 0.2 s or b``)
+is a timer of its own on the comparison or group before it, updated at every tick (the
+other side of its ``and``/``or`` is not allowed to short-circuit it). The first line in
+source order that fires wins.
 Comparisons of ``time`` with a constant treat times within 1 ns as equal, so that the float
 noise of ``t − t_start`` does not move ``time >= 1 s`` to the next tick.
 """
@@ -110,10 +113,21 @@ def compile_cond(node: ast.Node, S: list, space: Space = PLANAR) -> Thunk:
         return lambda: not inner()
     if isinstance(node, ast.BoolOp):
         a, b = compile_cond(node.left, S, space), compile_cond(node.right, S, space)
+        if _has_timer(node.right):
+            # a `for` timer on the right must see every tick: both sides are evaluated
+            if node.op == "and":
+                return lambda: bool(a() & b())
+            return lambda: bool(a() | b())
         if node.op == "and":
             return lambda: a() and b()
         return lambda: a() or b()
+    if isinstance(node, ast.Held):
+        return _line(compile_cond(node.cond, S, space), float(node.duration.value), S)
     raise TypeError(f"not a condition: {type(node).__name__}")
+
+
+def _has_timer(node: ast.Node) -> bool:
+    return any(isinstance(n, ast.Held) for n in ast.walk(node))
 
 
 class UntilSet:

@@ -14,7 +14,7 @@ from typing import Optional, Union
 __all__ = [
     "Span", "Node", "Expr", "Cond", "Statement",
     "Quantity", "Name", "Measure", "BinOp", "Neg", "Call",
-    "Compare", "BoolOp", "Not",
+    "Compare", "BoolOp", "Not", "Held",
     "Kwarg", "DirValue",
     "WorldStmt", "RobotStmt", "PositionLoop", "Compliance", "Setting", "Limit",
     "Tuple", "RobotChoice", "ParamStmt", "FrameStmt", "OriginTool", "OriginWorld", "Orientation", "Constraint",
@@ -159,7 +159,21 @@ class Not(Node):
     span: Span = _span()
 
 
-Cond = Union[Compare, BoolOp, Not]
+@dataclass(frozen=True)
+class Held(Node):
+    """``cond for duration``: ``cond`` has been true at every tick for at least ``duration``.
+
+    Written after a comparison or a parenthesised group inside a condition
+    (``y force > 4.5 N for 0.2 s or time > 10 s``). A ``for`` that ends an ``until`` line holds
+    the whole line instead and is kept in :attr:`UntilLine.duration`, as it always was.
+    """
+
+    cond: "Cond"
+    duration: Expr
+    span: Span = _span()
+
+
+Cond = Union[Compare, BoolOp, Not, Held]
 
 
 # ---- shared pieces -------------------------------------------------------------------------

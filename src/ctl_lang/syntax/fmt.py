@@ -175,7 +175,7 @@ def _outcome(o: ast.Outcome) -> str:
 
 
 def _until_line(line: ast.UntilLine) -> str:
-    text = cond_text(line.cond)
+    text = cond_text(line.cond, tail=True)
     if line.duration is not None:
         text += f" for {expr_text(line.duration)}"
     return text

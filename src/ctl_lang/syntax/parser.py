@@ -276,23 +276,36 @@ class _ToAst:
         return _Seq((i for i in items if i is not None), span)
 
     def until_single(self, span, items):
-        cond, rest = items[0], items[1:]
-        duration = next((r for r in rest if isinstance(r, _Duration)), None)
-        outcome = next((r for r in rest if isinstance(r, ast.Outcome)), None)
-        line = ast.UntilLine(cond, duration.value if duration else None,
-                             outcome or ast.Outcome("next", None, cond.span), span)
+        cond, duration = self._line_duration(items[0])
+        outcome = items[1] if len(items) > 1 and items[1] is not None else None
+        line = ast.UntilLine(cond, duration, outcome or ast.Outcome("next", None, items[0].span), span)
         return ast.Until((line,), False, span)
 
     def until_block(self, span, items):
         return ast.Until(tuple(items), True, span)
 
     def until_line(self, span, items):
-        cond, rest = items[0], items[1:]
-        duration = next((r.value for r in rest if isinstance(r, _Duration)), None)
-        return ast.UntilLine(cond, duration, rest[-1], span)
+        cond, duration = self._line_duration(items[0])
+        return ast.UntilLine(cond, duration, items[-1], span)
 
-    def duration(self, span, items):
-        return _Duration(items[0], span)
+    def _line_duration(self, cond):
+        """(condition, duration of the line): a ``for`` that ends the line, outside parentheses,
+        holds the whole line (``a or b for 0.2 s`` holds ``a or b``), as before ``for`` could
+        follow each comparison; so existing programs keep their syntax tree and meaning."""
+        held = _trailing_held(cond, self.grouped)
+        if held is None:
+            return cond, None
+        return _without(cond, held), held.duration
+
+    def held(self, span, items):
+        return ast.Held(items[0], items[1], span)
+
+    def held_group(self, span, items):
+        return ast.Held(items[0], items[1], span)
+
+    def group(self, span, items):
+        self.grouped.add(id(items[0]))  # a parenthesised condition: a `for` in it stays there
+        return items[0]
 
     def outcome_next(self, span, items):
         return ast.Outcome("next", None, span)
@@ -347,13 +360,35 @@ class _ToAst:
         return ast.Measure(None, str(items[0]), span)
 
 
-class _Duration:
-    """Marks the ``for`` part of an until line while the line is being built."""
+def _trailing_held(cond, grouped: set):
+    """The ``Held`` that ends ``cond`` as written (down the right of ``and``/``or`` and into
+    ``not``, never into parentheses), or None."""
+    node = cond
+    while id(node) not in grouped:
+        if isinstance(node, ast.Held):
+            return node
+        if isinstance(node, ast.BoolOp):
+            node = node.right
+        elif isinstance(node, ast.Not):
+            node = node.operand
+        else:
+            return None
+    return None
 
-    __slots__ = ("value", "span")
 
-    def __init__(self, value, span):
-        self.value, self.span = value, span
+def _join(first: ast.Span, last: ast.Span) -> ast.Span:
+    return ast.Span(first.line, first.col, last.end_line, last.end_col, first.start_pos, last.end_pos)
+
+
+def _without(node, held: ast.Held):
+    """``node`` with ``held`` replaced by the condition it holds (spans end where that ends)."""
+    if node is held:
+        return held.cond
+    if isinstance(node, ast.BoolOp):
+        right = _without(node.right, held)
+        return ast.BoolOp(node.op, node.left, right, _join(node.span, right.span))
+    operand = _without(node.operand, held)
+    return ast.Not(operand, _join(node.span, operand.span))
 
 
 class _Word(str):
@@ -384,7 +419,8 @@ class _Seq(tuple):
 
 
 _NAMED = frozenset({"NAME", "NUMBER", "UNIT", "STRING"})
-_NESTING_RULES = frozenset({"neg", "add", "sub", "mul", "div", "call", "not_", "and_", "or_"})
+_NESTING_RULES = frozenset({"neg", "add", "sub", "mul", "div", "call", "not_", "and_", "or_", "held",
+                            "held_group"})
 MAX_NESTING = 200
 
 
@@ -425,12 +461,14 @@ class _Inline:
 
     def __init__(self, builder: _ToAst):
         self.depth: dict[int, int] = {}  # nesting depth of expression nodes, by id, per parse
+        self.builder = builder
         for name in dir(builder):
             if not name.startswith("_"):
                 wrapped = self._wrap(getattr(builder, name), name in _KEYWORD_RULES)
                 if name in _NESTING_RULES:
                     wrapped = self._limit_depth(wrapped)
                 setattr(self, name, wrapped)
+        builder.grouped = set()  # ids of parenthesised conditions, per parse
 
     def _limit_depth(self, callback):
         # LALR parsing is iterative, but later passes walk the tree recursively: refuse
@@ -471,6 +509,7 @@ def parse(text: str, path: str = "<input>") -> ast.Program:
     """Parse a whole program; raise :class:`CtlSyntaxError` on the first syntax error."""
     parser = load_grammar()
     parser.options.transformer.depth.clear()
+    parser.options.transformer.builder.grouped.clear()
     reset = _SOURCE.set(text)
     try:
         return parser.parse(text)
@@ -485,6 +524,7 @@ def parse(text: str, path: str = "<input>") -> ast.Program:
     finally:
         _SOURCE.reset(reset)
         parser.options.transformer.depth.clear()
+        parser.options.transformer.builder.grouped.clear()
 
 
 def too_deep(path: str, span: ast.Span | None = None):

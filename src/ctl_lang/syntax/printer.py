@@ -48,15 +48,24 @@ def expr_text(e: ast.Node, parent: int = 0, right: bool = False) -> str:
 _COND_PREC = {"or": 1, "and": 2}
 
 
-def cond_text(c: ast.Node, parent: int = 0) -> str:
-    """Source text of a condition node (``and`` binds tighter than ``or``)."""
+def cond_text(c: ast.Node, parent: int = 0, tail: bool = False) -> str:
+    """Source text of a condition node (``and`` binds tighter than ``or``).
+
+    ``tail``: the text ends an ``until`` line, where a last ``for`` would hold the whole line;
+    a ``Held`` there is written in parentheses so that it keeps to its own condition.
+    """
     if isinstance(c, ast.Compare):
         return f"{expr_text(c.left)} {c.op} {expr_text(c.right)}"
     if isinstance(c, ast.Not):
-        inner = cond_text(c.operand, 3)
+        inner = cond_text(c.operand, 3, tail)
         return f"not {inner}"
     if isinstance(c, ast.BoolOp):
         prec = _COND_PREC[c.op]
-        text = f"{cond_text(c.left, prec)} {c.op} {cond_text(c.right, prec + 0.5)}"
-        return f"({text})" if prec < parent else text
+        wrapped = prec < parent
+        text = f"{cond_text(c.left, prec)} {c.op} {cond_text(c.right, prec + 0.5, tail and not wrapped)}"
+        return f"({text})" if wrapped else text
+    if isinstance(c, ast.Held):
+        inner = cond_text(c.cond) if isinstance(c.cond, ast.Compare) else f"({cond_text(c.cond)})"
+        text = f"{inner} for {expr_text(c.duration)}"
+        return f"({text})" if tail else text
     raise TypeError(f"not a condition: {type(c).__name__}")
