@@ -505,7 +505,7 @@ def _draw_insertions(ax, inserts) -> None:
         done = [(p, d) for p, d in points if _inserted(d)]
         failed = [(p, d) for p, d in points if d is not None and not _inserted(d)]
         offsets = sorted({p[2] for p, _ in points})
-        lift = {o: 0.3 * (k - (len(offsets) - 1) / 2) for k, o in enumerate(offsets)}
+        lift = {o: 0.5 * (k - (len(offsets) - 1) / 2) for k, o in enumerate(offsets)}
         for group, marker, label in ((done, "o", "inserted"), (failed, "X", "not inserted")):
             if not group:
                 continue
@@ -519,8 +519,8 @@ def _draw_insertions(ax, inserts) -> None:
                                                 if len(offsets) > 1 else f"; offset {offsets[0]:g} mm" if offsets else ""))
     ax.set_title("C. insertion3d: the map (38 mm deep = inserted)", loc="left", fontsize=9)
     ax.set_xlim(-4.2, 4.2)
-    ax.set_ylim(-4.2, 4.2)
-    _legend(ax, loc="upper left", fontsize=7, ncol=2)
+    ax.set_ylim(-4.2, 5.6)
+    _legend(ax, loc="upper center", fontsize=7, ncol=2)
 
 
 def _draw_coupling(ax, coupling) -> None:
