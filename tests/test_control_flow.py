@@ -109,3 +109,88 @@ def test_a_run_ends_when_the_held_force_comparison_has_held():
     first = next(k for k in range(len(t)) if fy[k] > 9.0)
     assert all(v > 9.0 for v in fy[first:])
     assert r.moves[0].t_end == pytest.approx(t[first] + 0.2, abs=0.021)
+
+
+# ---- speed caps ----------------------------------------------------------------------------------
+
+def _wall_approach(cap: str = "") -> str:
+    return f"""world wall {{ gap = 40 mm }}
+robot {{ position_loop omega = 11 rad/s, zeta = 0.75  compliance 0.32 mm/N  rate 50 Hz  limit force 60 N }}
+{FRAME}task go {{
+    move compliantly in f {{
+        x: velocity 0 mm/s
+        y: force 15 N using PI{cap}
+        az: velocity 0 rad/s
+    }} until {{
+        y force > 0.1 N => next
+        time > 5 s      => fail "no wall"
+    }}
+    move compliantly in f {{
+        x: velocity 0 mm/s
+        y: force 15 N using PI{cap}
+        az: velocity 0 rad/s
+    }} until time > 1.5 s => done
+}}
+run go
+"""
+
+
+def test_the_compiler_predicts_the_capped_approach_speed():
+    free = compile_program(_wall_approach()).sequence[0].directions["y"]
+    capped = compile_program(_wall_approach(" limit 30 mm/s")).sequence[0].directions["y"]
+    assert free.approach_speed == pytest.approx(52.8, rel=1e-3)  # K_vx·F_d = 0.32 · 11 · 15
+    assert capped.approach_speed == pytest.approx(30.0) and capped.speed_limit == 30.0
+    assert capped.to_json()["speed_limit"] == 30.0 and "speed_limit" not in free.to_json()
+    high = compile_program(_wall_approach(" limit 80 mm/s")).sequence[0].directions["y"]
+    assert high.approach_speed == pytest.approx(52.8, rel=1e-3)  # a cap above K_vx·F_d: no change
+
+
+def _run_wall(cap: str):
+    pytest.importorskip("pymunk")
+    from ctl_lang.backends import PymunkBackend
+    plan = compile_program(_wall_approach(cap), "<test>")
+    return plan, execute(plan, PymunkBackend())
+
+
+def test_the_capped_approach_runs_at_the_limit_and_overshoots_no_more_than_uncapped():
+    _, free = _run_wall("")
+    plan, capped = _run_wall(" limit 30 mm/s")
+    assert free.outcome == capped.outcome == "done"
+
+    def approach_speed(result):
+        # the plateau of free flight: after the 0.5 s rise, until 0.2 s before contact
+        t, vy = result.trace["t"], result.trace["vy"]
+        contact = result.moves[0].t_end
+        speeds = [vy[k] for k in range(len(t)) if 0.5 <= t[k] <= contact - 0.2]
+        assert len(speeds) >= 5
+        return sum(speeds) / len(speeds)
+
+    def overshoot(result):
+        return max(result.trace["fy"]) - 15.0
+
+    measured = approach_speed(capped)
+    predicted = plan.sequence[0].directions["y"].approach_speed
+    assert measured == pytest.approx(predicted, rel=0.05)
+    assert approach_speed(free) == pytest.approx(52.8, rel=0.05)
+    assert overshoot(capped) <= overshoot(free) + 1e-9
+
+
+def test_the_spatial_loop_saturates_a_capped_force_direction():
+    """Free space on the null backend: the z law would command K_vx·F_d; capped, it is the cap."""
+    from ctl_lang.backends.base import BackendOptions
+    from ctl_lang.backends.null import NullBackend
+    free = {"x": "velocity 0 mm/s", "y": "velocity 0 mm/s", "ax": "velocity 0 rad/s",
+            "ay": "velocity 0 rad/s", "az": "velocity 0 rad/s"}
+    for cap, want in (("", None), (" limit 5 mm/s", 5.0)):
+        body = "\n".join(f"    {d}: {v}" for d, v in free.items())
+        text = (f"world wall3d\n{FRAME}move compliantly in f {{\n{body}\n    z: force -20 N using PI{cap}\n}} "
+                "until time > 0.3 s\n")
+        plan = compile_program(text, "t.ctl")
+        r = execute(plan, NullBackend(), options=BackendOptions(robot=plan.robot, world=plan.world,
+                                                                 extra={"wrench": (0.0,) * 6}), watchdog=0)
+        z = plan.sequence[0].directions["z"]
+        speed = max(abs(v) for v in r.trace["vz"])
+        if want is None:
+            assert speed == pytest.approx(abs(z.K_vx * 20.0), rel=1e-6) and speed > 5.0
+        else:
+            assert speed == pytest.approx(want) and z.approach_speed == pytest.approx(-want)

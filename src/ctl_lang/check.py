@@ -1017,6 +1017,11 @@ class _Checker:
                     context_hint=lambda d: self._rotation_hint(node.direction, "force", d))
         if node.law is not None:
             self.visit(node.law, scope)
+        if node.limit is not None:  # the speed cap: a positive speed of the direction's kind
+            want = setpoint_want(node.direction, "velocity")._replace(positive=True)
+            self.expect(node.limit, want, scope, "the speed limit of a force direction",
+                        context_hint=lambda d: (f"`limit` caps the speed of `{node.direction}`: write it in "
+                                                f"{want.unit}" if d != U.DIMENSIONLESS else None))
 
     def visit_TrackDir(self, node: ast.TrackDir, scope) -> None:
         if node.law is not None:

@@ -682,13 +682,19 @@ class Lowerer:
         law = design.design_force_law(spec, self.robot.omega, self.robot.zeta)
         c = self._compliance(node.direction)
         K_vx = design.K_vx_force(law, c)
+        cap = None
+        if node.limit is not None:  # `limit SPEED`: the law's output saturates there
+            cap = self._number(node.limit, scope.values, (ANGULAR_VELOCITY,) if rotation else (VELOCITY,),
+                               f"the speed limit of `{node.direction}`")
+            if not cap > 0:
+                self._error(node.limit, f"the speed limit of `{node.direction}` must be positive", fatal=True)
         plan = DirectionPlan(node.direction, "force", value, expr_node, law=law, compliance=c, K_vx=K_vx,
-                             approach_speed=predict.approach_speed(K_vx, steady),
+                             approach_speed=predict.approach_speed(K_vx, steady, cap), speed_limit=cap,
                              line=node.span.line, col=node.span.col)
         self._steady[node.direction] = steady
         plan.predictions["K_vx"] = K_vx
-        plan.predictions["approach_speed"] = plan.approach_speed  # eq. (15)
-        plan.predictions["contact_loss_speed"] = predict.contact_loss_speed(K_vx, steady)  # eq. (17)
+        plan.predictions["approach_speed"] = plan.approach_speed  # eq. (15), min(K_vx·F_d, limit)
+        plan.predictions["contact_loss_speed"] = predict.contact_loss_speed(K_vx, steady, cap)  # eq. (17)
         if self.robot.resolution > 0 and not rotation:
             plan.predictions["limit_cycle_bound"] = predict.limit_cycle_bound(c, self.robot.resolution)  # eq. (21)
         self._stability(plan, node.law or node, f"the force law of `{node.direction}`")

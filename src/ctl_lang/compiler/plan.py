@@ -96,7 +96,8 @@ class DirectionPlan:
     law: Optional[LawPlan] = None
     compliance: float = 0.0  # mm/N or rad/(N*mm)
     K_vx: Optional[float] = None  # static velocity error coefficient, paper eq. (4)
-    approach_speed: Optional[float] = None  # K_vx * F_d, paper eq. (15)
+    approach_speed: Optional[float] = None  # K_vx * F_d, paper eq. (15); capped by speed_limit
+    speed_limit: Optional[float] = None  # `limit SPEED` of a force direction: mm/s or rad/s
     predictions: dict[str, Any] = field(default_factory=dict)
     line: int = 0  # where the direction is written (0: not known)
     col: int = 0
@@ -123,6 +124,8 @@ class DirectionPlan:
             out["setpoint_expr"] = expr_text(self.setpoint_expr)
         if self.source:
             out["source"] = self.source
+        if self.speed_limit is not None:
+            out["speed_limit"] = self.speed_limit
         if self.predictions:
             out["predictions"] = self.predictions
         return out

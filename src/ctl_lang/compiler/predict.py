@@ -23,14 +23,20 @@ ARC_RADIUS = {"contour": 80.0, "contour3d": 80.0}  # contour3d: the same S-edge,
 STYLUS_RADIUS = 2.5  # mm, the stylus of the built-in worlds (backends/worlds.py, not imported here)
 
 
-def approach_speed(K_vx: float, force: float) -> float:
-    """Steady approach speed in free space under force control, eq. (15): ``K_vx·F_d``."""
-    return K_vx * force
+def approach_speed(K_vx: float, force: float, limit: float | None = None) -> float:
+    """Steady approach speed in free space under force control, eq. (15): ``K_vx·F_d``; with a
+    speed cap (``limit 30 mm/s``) the law saturates, so ``min(K_vx·|F_d|, limit)`` with its sign."""
+    speed = K_vx * force
+    if limit is not None and abs(speed) > limit:
+        return math.copysign(limit, speed)
+    return speed
 
 
-def contact_loss_speed(K_vx: float, force: float) -> float:
-    """Workpiece speed (away from the tool) above which contact is lost, eq. (17): ``K_vx·F_d``."""
-    return K_vx * abs(force)
+def contact_loss_speed(K_vx: float, force: float, limit: float | None = None) -> float:
+    """Workpiece speed (away from the tool) above which contact is lost, eq. (17): ``K_vx·F_d``
+    (a speed cap lowers it to the cap: the tool cannot follow faster)."""
+    speed = K_vx * abs(force)
+    return min(speed, limit) if limit is not None else speed
 
 
 def moving_world_force_error(K_vx: float, v0: float) -> float:

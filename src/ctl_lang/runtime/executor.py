@@ -524,6 +524,8 @@ class _Runner:
             law.carry_from(previous, 0.0, S[slot])
             self._laws[d] = law
             update = law.update
+            if getattr(plan, "speed_limit", None) is not None:
+                return _capped_force(update, setpoint, slot, S, SP, i, plan.speed_limit)
             if isinstance(setpoint, float):
                 SP[i] = fd = setpoint
                 if type(law) is PILaw:  # the common case, written out: no method call per tick
@@ -566,6 +568,33 @@ class _Runner:
             return track
         raise CtlRuntimeError(Diagnostic(f"unknown mode {plan.mode!r} for `{d}`", move.line,
                                          move.col, self.plan.source))
+
+
+def _capped_force(update, setpoint, slot: int, S: list, SP: list, i: int, cap: float):
+    """A force direction with ``limit SPEED``: its law's output saturated at ±``cap``.
+
+    The laws run in velocity form (laws.py): the only integrator is the position setpoint,
+    and it integrates the saturated output, so nothing winds up while the cap holds and the
+    law leaves saturation as soon as its own output falls below the cap (anti-windup by
+    construction; the law's history, the last force, is the measured one either way).
+    """
+    lo, hi = -cap, cap
+    if isinstance(setpoint, float):
+        SP[i] = fd = setpoint
+
+        def capped(tm):
+            F = S[slot]
+            v = update(fd - F, F)
+            return hi if v > hi else (lo if v < lo else v)
+        return capped
+    f = setpoint
+
+    def capped_varying(tm):
+        SP[i] = fd = f(tm, None)
+        F = S[slot]
+        v = update(fd - F, F)
+        return hi if v > hi else (lo if v < lo else v)
+    return capped_varying
 
 
 def _supervision_limits(robot) -> dict:

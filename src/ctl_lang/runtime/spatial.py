@@ -206,6 +206,8 @@ class SpatialRunner(_Runner):
             outs.append(self._direction6(move, d, i, SP, s_force, s_vel, s_theta, laws))
         decouple = self._decoupler(force_idx) if (force_idx and self.decouple) else None
         diag = [dirs[_DIRS[i]].compliance for i in force_idx]  # as designed: the diagonal the frame sees
+        caps = [(i, dirs[_DIRS[i]].speed_limit) for i in force_idx
+                if getattr(dirs[_DIRS[i]], "speed_limit", None) is not None]
         ff_task, ff_world = _feedforward6(move)
         frame = move.frame
         origin_tool = frame.origin != "world"
@@ -356,6 +358,9 @@ class SpatialRunner(_Runner):
                 else:
                     for k, i in enumerate(force_idx):
                         u[i] = diag[k] * g[k]
+                for i, cap in caps:  # `limit SPEED`: saturate the decoupled speed (laws in velocity
+                    v = u[i]         # form: nothing winds up, see executor._capped_force)
+                    u[i] = cap if v > cap else (-cap if v < -cap else v)
             # 4. feedforward, constraints
             if ff_task is not None:
                 for i in range(6):

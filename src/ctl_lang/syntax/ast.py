@@ -350,11 +350,13 @@ class VelocityDir(Node):
 
 @dataclass(frozen=True)
 class ForceDir(Node):
-    """``DIR: force value [using LAW]``: a force (or torque) controlled direction."""
+    """``DIR: force value [using LAW] [limit SPEED]``: a force (or torque) controlled direction;
+    ``limit`` caps the speed the law may command (saturation with anti-windup)."""
 
     direction: str
     value: Expr
     law: Optional[Law]
+    limit: Optional[Expr] = _optional()
     span: Span = _span()
 
 

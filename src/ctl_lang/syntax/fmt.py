@@ -192,6 +192,8 @@ def _move(s: ast.MoveStmt, level: int) -> list[_Line]:
                 rest = f"velocity {expr_text(item.value)}"
             elif isinstance(item, ast.ForceDir):
                 rest = f"force {expr_text(item.value)}{_law(item.law)}"
+                if item.limit is not None:
+                    rest += f" limit {expr_text(item.limit)}"
             else:
                 rest = f"track on {item.source}{_law(item.law)}"
             text = f"{label} {rest}"

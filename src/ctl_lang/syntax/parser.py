@@ -261,8 +261,12 @@ class _ToAst:
         return ast.VelocityDir(str(items[0]), items[1], span)
 
     def force_dir(self, span, items):
-        law = items[2] if len(items) > 2 else None
-        return ast.ForceDir(str(items[0]), items[1], law, span)
+        law = next((i for i in items[2:] if isinstance(i, ast.Law)), None)
+        cap = next((i.value for i in items[2:] if isinstance(i, _Cap)), None)
+        return ast.ForceDir(str(items[0]), items[1], law, cap, span=span)
+
+    def speed_cap(self, span, items):
+        return _Cap(items[0])
 
     def track_dir(self, span, items):
         law = items[2] if len(items) > 2 else None
@@ -398,6 +402,15 @@ class _Word(str):
         self = super().__new__(cls, text)
         self.span = span
         return self
+
+
+class _Cap:
+    """``limit SPEED`` of a force direction, until the direction takes it."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value):
+        self.value = value
 
 
 class _Centre:
