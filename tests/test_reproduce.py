@@ -279,3 +279,22 @@ def test_cli_unknown_claim_is_a_usage_error(tmp_path):
     proc = _ctl("reproduce", "--claims", "42", "--out", str(tmp_path))
     assert proc.returncode == 2
     assert "no claim 42" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_a_judge_that_breaks_fails_its_claim_not_the_command(tmp_path, monkeypatch, capsys):
+    # a judge reading a figure the plan does not have (a KeyError) fails its own row; the
+    # command must not mistake it for an unknown claim in --claims
+    import dataclasses
+
+    from ctl_lang.cli import main
+
+    def broken(results, quick):
+        raise KeyError("force_error_convex")
+
+    monkeypatch.setattr(cl, "CLAIMS", tuple(dataclasses.replace(c, judge=broken) if c.id == "4" else c
+                                            for c in cl.CLAIMS))
+    code = main(["reproduce", "--claims", "4", "--out", str(tmp_path), "--no-figures", "--workers", "1"])
+    out, err = capsys.readouterr()
+    assert code == 1
+    assert "no claim" not in err and "failing: 4" in err
+    assert "the judge failed: KeyError: 'force_error_convex'" in (tmp_path / "report.md").read_text()

@@ -33,20 +33,21 @@ def register(subparsers) -> None:
 
 def handle(args) -> int:
     from ..errors import CtlError, Diagnostic
-    from ..reproduce import reproduce
+    from ..reproduce import reproduce, select_claims
     from ..reproduce.report import summary_line, terminal_table
     from .common import print_json
 
     ids = [s.strip() for s in args.claims.split(",") if s.strip()] if args.claims else None
     if args.workers is not None and args.workers < 1:
         raise CtlError(Diagnostic("--workers must be at least 1", file="<command line>"))
-    try:
-        result = reproduce(args.out, quick=args.quick, workers=args.workers, claim_ids=ids,
-                           figures=not args.no_figures)
+    try:  # the claims asked for, before anything runs (a KeyError later is not a usage error)
+        select_claims(ids)
     except KeyError as exc:
         from ..reproduce.claims import claim_ids
         raise CtlError(Diagnostic(f"--claims: no claim {exc.args[0]}", file="<command line>",
                                   hint="claims are " + ", ".join(claim_ids()))) from None
+    result = reproduce(args.out, quick=args.quick, workers=args.workers, claim_ids=ids,
+                       figures=not args.no_figures)
     if args.json:
         print_json({"claims": result.to_json()["claims"]})
     else:

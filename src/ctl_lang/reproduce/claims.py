@@ -707,12 +707,15 @@ def runs_for(claims, quick: bool) -> list[Run]:
 
 
 def judge(claims, results: dict[str, RunData], quick: bool) -> list[ClaimResult]:
-    """Judge every claim on the runs' results; a missing or failed run fails its claim."""
+    """Judge every claim on the runs' results; a missing or failed run fails its claim, and so
+    does a judge that breaks (a plan without a figure it reads): the other claims are still judged."""
     out = []
     for claim in claims:
         try:
             verdict = claim.judge(results, quick)
         except MissingRun as exc:
             verdict = Verdict(None, None, None, False, str(exc))
+        except Exception as exc:  # noqa: BLE001 - reported in the claim's row, not a traceback
+            verdict = Verdict(None, None, None, False, f"the judge failed: {type(exc).__name__}: {exc}")
         out.append(ClaimResult(claim, verdict))
     return out
