@@ -3,7 +3,8 @@
 
 1. Runs per second of the insertion map (the 55 runs of ``ctl reproduce``'s grid) on 1 and 2
    local worker processes, each pool warmed up first (its start-up is reported apart).
-   Target: 2 workers >= 1.8x the runs/s of 1 on 2 cores.
+   Target: 2 workers >= 1.8x the runs/s of 1 on 2 cores. Beside it the machine's own ceiling:
+   the same ratio for a pure-Python loop (no ctl_lang) in 2 processes against 1.
 2. Runs of about 1 s (``programs/contour.ctl`` at 5.5-6.5 mm/s, ~200 s of robot time each) on
    2 local processes and on a 2-worker Dask ``LocalCluster`` (worker processes, one thread each).
    Target: Dask within 10 % of local processes.
@@ -12,8 +13,9 @@
    run's CPU time in a worker, ``c`` the parent's CPU time per run (dispatch, row, CSV line;
    the parent works while the workers do) and ``T0`` the pool's start-up, all measured.
 
-The machine is shared: figures vary from run to run by the load of others; ``--repeat`` takes
-the best, and each line prints the load average it ran under.
+The machine is shared: figures vary with the load of others. Every comparison times its
+engines in turn (1 worker, 2 workers, 1, 2, ...) so both meet the same load, takes the best of
+``--repeat``, and prints the load average it ran under.
 
     .venv/bin/python benchmarks/bench_sweep.py [--repeat 2] [--skip-dask] [--quick]
 """
@@ -59,29 +61,63 @@ def timed_sweep(sweep, engine):
     return wall, parent, sum(r["cpu_time"] for r in run.rows.values())
 
 
-def best(fn, repeat: int):
-    return min((fn() for _ in range(repeat)), key=lambda timing: timing[0])
-
-
 def load() -> str:
     return "load average %.1f" % os.getloadavg()[0]
 
 
+def interleaved(sweep, engines: dict, repeat: int) -> dict:
+    """Best timing of ``sweep`` on each engine, timed in turn ``repeat`` times, so that every
+    engine meets the same load of the machine's other users."""
+    timings = {name: [] for name in engines}
+    for _ in range(repeat):
+        for name, engine in engines.items():
+            timings[name].append(timed_sweep(sweep, engine))
+    return {name: min(t, key=lambda timing: timing[0]) for name, t in timings.items()}
+
+
+def _spin(n: int) -> float:
+    """Pure Python work (no ctl_lang): the machine's own parallel ceiling."""
+    started = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i * i
+    return time.perf_counter() - started
+
+
+def machine_ceiling(repeat: int, n: int = 10_000_000) -> float:
+    """How much faster two processes do two loops than one process does one, per loop: what 2
+    workers can give at best here (two vCPUs that share a core give well under 2)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    ones, twos = [], []
+    with ProcessPoolExecutor(2) as pool:
+        list(pool.map(_spin, [10, 10]))
+        for _ in range(max(repeat, 3)):  # in turn, best of each (the load of others comes and goes)
+            ones.append(pool.submit(_spin, n).result())
+            started = time.perf_counter()
+            list(pool.map(_spin, [n, n]))
+            twos.append(time.perf_counter() - started)
+    return 2 * min(ones) / min(twos)
+
+
 def local_scaling(repeat: int) -> dict:
     sweep = build_sweep(INSERTION, list(cl.INSERTION_VARY[False]))
+    with open_executor(1) as one, open_executor(2) as two:
+        engines = {1: one, 2: two}
+        startups = {w: warm_up(e) for w, e in engines.items()}
+        best_of = interleaved(sweep, engines, repeat)
     out = {}
-    for workers in (1, 2):
-        with open_executor(workers) as engine:
-            startup = warm_up(engine)
-            wall, _, work = best(lambda: timed_sweep(sweep, engine), repeat)
+    for workers, (wall, _, work) in best_of.items():
         out[workers] = len(sweep) / wall
-        busy = work / (workers * wall)
-        print(f"  {workers} local worker{'s' if workers > 1 else ' '}: {len(sweep) / wall:6.1f} runs/s "
-              f"({len(sweep)} runs in {wall:.2f} s, workers busy {100 * busy:.0f} % of the time; "
-              f"pool start-up {startup:.2f} s; {load()})")
+        print(f"  {workers} local worker{'s' if workers > 1 else ' '}: {out[workers]:6.1f} runs/s "
+              f"({len(sweep)} runs in {wall:.2f} s, workers busy {100 * work / (workers * wall):.0f} % "
+              f"of the time; pool start-up {startups[workers]:.2f} s)")
     ratio = out[2] / out[1]
-    print(f"  2 workers / 1 worker: {ratio:.2f}x  (target >= 1.8x)")
-    return {"runs_per_s": out, "ratio": ratio}
+    ceiling = machine_ceiling(repeat)
+    print(f"  2 workers / 1 worker: {ratio:.2f}x  (target >= 1.8x; {load()})")
+    print(f"  this machine's ceiling, a pure-Python loop in 2 processes against 1: {ceiling:.2f}x; "
+          f"the sweep gets {100 * (ratio - 1) / max(ceiling - 1, 1e-9):.0f} % of the possible gain")
+    return {"runs_per_s": out, "ratio": ratio, "ceiling": ceiling}
 
 
 def dask_against_local(repeat: int, runs: int) -> dict:
@@ -90,39 +126,37 @@ def dask_against_local(repeat: int, runs: int) -> dict:
     import distributed
 
     sweep = build_sweep(CONTOUR, [f"speed=5.5mm/s..6.5mm/s:{runs}"])
-    with open_executor(2) as engine:
-        warm_up(engine)
-        local, _, work = best(lambda: timed_sweep(sweep, engine), repeat)
     started = time.perf_counter()
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        with open_executor(scheduler=cluster.scheduler_address) as engine:
-            startup = time.perf_counter() - started + warm_up(engine)
-            dask, _, _ = best(lambda: timed_sweep(sweep, engine), repeat)
+        with open_executor(2) as local, open_executor(scheduler=cluster.scheduler_address) as dask:
+            startup = time.perf_counter() - started + warm_up(dask)
+            warm_up(local)
+            best_of = interleaved(sweep, {"local": local, "dask": dask}, repeat)
         logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the shutdown's chatter
+    (local_wall, _, work), (dask_wall, _, _) = best_of["local"], best_of["dask"]
     per_run = work / len(sweep)
-    print(f"  runs of {per_run:.2f} s CPU each: local processes {len(sweep) / local:.2f} runs/s, "
-          f"Dask LocalCluster {len(sweep) / dask:.2f} runs/s (cluster start-up {startup:.1f} s; {load()})")
-    print(f"  Dask / local wall time: {dask / local:.3f}  (target within 10 %)")
-    return {"local": local, "dask": dask, "ratio": dask / local, "run_s": per_run}
+    print(f"  {len(sweep)} runs of {per_run:.2f} s CPU each: local processes {len(sweep) / local_wall:.2f} runs/s, "
+          f"Dask LocalCluster {len(sweep) / dask_wall:.2f} runs/s (cluster start-up {startup:.1f} s)")
+    print(f"  Dask / local wall time: {dask_wall / local_wall:.3f}  (target within 10 %; {load()})")
+    return {"local": local_wall, "dask": dask_wall, "ratio": dask_wall / local_wall, "run_s": per_run}
 
 
 def five_hundred(repeat: int) -> dict:
     sweep = build_sweep(INSERTION, ["tilt=-5deg..5deg:10", "offset=0mm..2mm:5", "friction=0.05..0.3:10"])
     n = len(sweep)
     assert n == 500
-    walls, startup, parent, work = {}, 0.0, 0.0, 0.0
-    for workers in (1, 2):
-        started = time.perf_counter()
-        with open_executor(workers) as engine:
-            startup = max(startup, time.perf_counter() - started + warm_up(engine))
-            walls[workers], p, w = best(lambda: timed_sweep(sweep, engine), repeat)
-            parent, work = max(parent, p), (w if workers == 1 else work)
-        print(f"  500 runs on {workers} local worker{'s' if workers > 1 else ' '}: {walls[workers]:6.1f} s "
-              f"(+ pool start-up; {load()})")
-    t, c = work / n, parent / n  # a run's CPU in a worker; the parent's CPU per run
+    started = time.perf_counter()
+    with open_executor(1) as one, open_executor(2) as two:
+        startup = time.perf_counter() - started + max(warm_up(one), warm_up(two))
+        best_of = interleaved(sweep, {1: one, 2: two}, repeat)
+    walls = {w: timing[0] for w, timing in best_of.items()}
+    for workers, wall in walls.items():
+        print(f"  500 runs on {workers} local worker{'s' if workers > 1 else ' '}: {wall:6.1f} s (+ pool start-up)")
+    t = best_of[1][2] / n  # a run's CPU in a worker
+    c = max(timing[1] for timing in best_of.values()) / n  # the parent's CPU per run
     print(f"  model T(n) = T0 + N * max(t / n, c) + t: a run t = {1000 * t:.1f} ms CPU, the parent "
-          f"c = {1000 * c:.2f} ms per run (dispatch, row, CSV), T0 = {startup:.1f} s pool start-up")
+          f"c = {1000 * c:.2f} ms per run (dispatch, row, CSV), T0 = {startup:.1f} s pool start-up ({load()})")
     for workers in (1, 2, 4, 8, 16, 32, 64, 128):
         model = startup + n * max(t / workers, c) + t
         measured = f"  (measured {walls[workers] + startup:.1f} s)" if workers in walls else ""
@@ -145,7 +179,7 @@ def main(argv=None) -> int:
         dask_against_local(args.repeat, 6 if args.quick else 16)
     if not args.quick:
         print("3. a 500-run sweep by number of workers")
-        five_hundred(1)
+        five_hundred(args.repeat)
     return 0
 
 
