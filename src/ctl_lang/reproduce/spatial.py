@@ -129,8 +129,8 @@ def coupling_run(quick: bool) -> Run:
     """The coupling figure over the arm's poses (all of ``ur5e.COUPLING_POSES``; --quick: the
     far one, where the independent servos couple most) and steps along x, y and z."""
     poses = "1" if quick else "0,1,2"
-    return Run("coupling_figure", "", (("directions", "0,1,2"), ("poses", poses)), cost=6.0 if not quick else 2.0,
-               bench="coupling")
+    return Run("coupling_figure", "", (("directions", "0,1,2"), ("poses", poses)),
+               cost=2.0 if quick else 6.0, bench="coupling")
 
 
 def _indices(run: Run, name: str) -> tuple[int, ...]:
@@ -515,8 +515,11 @@ def _draw_insertions(ax, inserts) -> None:
                        facecolors=_COLOURS[arm] if marker == "X" else "none", label=f"arm {arm}: {label}")
     offsets = sorted({p[2] for points in inserts.values() for p, _ in points})
     ax.set_xlabel("start tilt about x (deg); left: arm point, right: arm ur5e")
-    ax.set_ylabel("start tilt about y (deg)" + (f"; offset {offsets[0]:g} mm lower, {offsets[-1]:g} mm higher"
-                                                if len(offsets) > 1 else f"; offset {offsets[0]:g} mm" if offsets else ""))
+    if len(offsets) > 1:
+        where = f"; offset {offsets[0]:g} mm lower, {offsets[-1]:g} mm higher"
+    else:
+        where = f"; offset {offsets[0]:g} mm" if offsets else ""
+    ax.set_ylabel("start tilt about y (deg)" + where)
     ax.set_title("C. insertion3d: the map (38 mm deep = inserted)", loc="left", fontsize=9)
     ax.set_xlim(-4.2, 4.2)
     ax.set_ylim(-4.2, 5.6)
