@@ -3,8 +3,9 @@
 
 1. Runs per second of the insertion map (the 55 runs of ``ctl reproduce``'s grid) on 1 and 2
    local worker processes, each pool warmed up first (its start-up is reported apart).
-   Target: 2 workers >= 1.8x the runs/s of 1 on 2 cores. Beside it the machine's own ceiling:
-   the same ratio for a pure-Python loop (no ctl_lang) in 2 processes against 1.
+   Target: 2 workers >= 1.8x the runs/s of 1 on 2 cores. "Workers busy" is their CPU time over
+   workers x wall time: well under 100 % means other users had the cores, not that the sweep
+   waited.
 2. Runs of about 1 s (``programs/contour.ctl`` at 5.5-6.5 mm/s, ~200 s of robot time each) on
    2 local processes and on a 2-worker Dask ``LocalCluster`` (worker processes, one thread each).
    Target: Dask within 10 % of local processes.
@@ -75,31 +76,6 @@ def interleaved(sweep, engines: dict, repeat: int) -> dict:
     return {name: min(t, key=lambda timing: timing[0]) for name, t in timings.items()}
 
 
-def _spin(n: int) -> float:
-    """Pure Python work (no ctl_lang): the machine's own parallel ceiling."""
-    started = time.perf_counter()
-    x = 0
-    for i in range(n):
-        x += i * i
-    return time.perf_counter() - started
-
-
-def machine_ceiling(repeat: int, n: int = 10_000_000) -> float:
-    """How much faster two processes do two loops than one process does one, per loop: what 2
-    workers can give at best here (two vCPUs that share a core give well under 2)."""
-    from concurrent.futures import ProcessPoolExecutor
-
-    ones, twos = [], []
-    with ProcessPoolExecutor(2) as pool:
-        list(pool.map(_spin, [10, 10]))
-        for _ in range(max(repeat, 3)):  # in turn, best of each (the load of others comes and goes)
-            ones.append(pool.submit(_spin, n).result())
-            started = time.perf_counter()
-            list(pool.map(_spin, [n, n]))
-            twos.append(time.perf_counter() - started)
-    return 2 * min(ones) / min(twos)
-
-
 def local_scaling(repeat: int) -> dict:
     sweep = build_sweep(INSERTION, list(cl.INSERTION_VARY[False]))
     with open_executor(1) as one, open_executor(2) as two:
@@ -113,11 +89,8 @@ def local_scaling(repeat: int) -> dict:
               f"({len(sweep)} runs in {wall:.2f} s, workers busy {100 * work / (workers * wall):.0f} % "
               f"of the time; pool start-up {startups[workers]:.2f} s)")
     ratio = out[2] / out[1]
-    ceiling = machine_ceiling(repeat)
     print(f"  2 workers / 1 worker: {ratio:.2f}x  (target >= 1.8x; {load()})")
-    print(f"  this machine's ceiling, a pure-Python loop in 2 processes against 1: {ceiling:.2f}x; "
-          f"the sweep gets {100 * (ratio - 1) / max(ceiling - 1, 1e-9):.0f} % of the possible gain")
-    return {"runs_per_s": out, "ratio": ratio, "ceiling": ceiling}
+    return {"runs_per_s": out, "ratio": ratio}
 
 
 def dask_against_local(repeat: int, runs: int) -> dict:
