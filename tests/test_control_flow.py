@@ -194,3 +194,78 @@ def test_the_spatial_loop_saturates_a_capped_force_direction():
             assert speed == pytest.approx(abs(z.K_vx * 20.0), rel=1e-6) and speed > 5.0
         else:
             assert speed == pytest.approx(want) and z.approach_speed == pytest.approx(-want)
+
+
+# ---- retry, if, let --------------------------------------------------------------------------------
+
+def _y(speed: str, until: str) -> str:
+    return (f"move compliantly in f {{ x: velocity 0 mm/s  y: velocity {speed}  az: velocity 0 rad/s }} "
+            f"until {{ {until} }}\n")
+
+
+def _run(text: str):
+    plan = compile_program(FRAME + text, "<test>")
+    return plan, execute(plan, SpringWall(wall=1e9))
+
+
+def test_retry_runs_on_fail_between_tries_and_succeeds_when_a_try_does():
+    # each try moves 2 mm in 0.2 s; the second reaches 3 mm from where the first stopped
+    plan, r = _run("task t { " + _y("10 mm/s", 'y position > 3 mm => done  time > 0.2 s => fail "short"') + "}\n"
+                   "retry 3 times { run t } on fail { " + _y("0 mm/s", "time > 0.1 s => next") + "}\n")
+    assert r.outcome == "done"
+    assert [(m.task, m.outcome) for m in r.moves] == [("t", "fail"), ("main", "next"), ("t", "done")]
+    assert r.moves[0].message == "short"
+
+
+def test_a_retry_whose_every_try_fails_fails_with_the_last_message():
+    plan, r = _run("retry 3 times { " + _y("0 mm/s", 'time > 0.1 s => fail "stuck"') + "} on fail { "
+                   + _y("0 mm/s", "time > 0.04 s => next") + "}\n" + _y("0 mm/s", "time > 0.1 s => done"))
+    assert r.outcome == "fail" and r.message == "stuck"
+    # three tries with on fail between them (not after the last); the move after never runs
+    assert [m.outcome for m in r.moves] == ["fail", "next", "fail", "next", "fail"]
+    assert r.exit_code == 1
+
+
+def test_done_in_a_retry_ends_its_task_and_the_try_succeeds():
+    plan, r = _run("task t { " + _y("0 mm/s", "time > 0.04 s => done") + _y("0 mm/s", 'time > 0.04 s => fail "x"')
+                   + "}\nretry 2 times { run t  " + _y("0 mm/s", "time > 0.04 s => next") + "}\n")
+    assert r.outcome == "done"
+    assert [(m.task, m.outcome) for m in r.moves] == [("t", "done"), ("main", "next")]
+
+
+def test_let_captures_a_measurement_once_and_if_branches_on_it():
+    text = (_y("10 mm/s", "y position > 2 mm => next")
+            + "let reached = y position\n"
+            + "if reached > 1.5 mm { " + _y("-10 mm/s", "y position < reached - 1 mm => next")
+            + "} else { " + _y("0 mm/s", 'time > 0.1 s => fail "wrong branch"') + "}\n")
+    plan, r = _run(text)
+    assert r.outcome == "done", r.message
+    assert len(r.moves) == 2
+    first, back = r.moves
+    # the second move went back 1 mm from where the first ended: the let is the value when reached
+    assert back.final["y"] == pytest.approx(first.final["y"] - 1.0, abs=0.25)
+    flow = plan.to_json()["flow"]
+    assert [s["step"] for s in flow] == ["move", "let", "if"]
+    assert flow[1] == {"step": "let", "line": 3, "name": "reached", "value": "y position", "unit": "mm"}
+    assert flow[2]["condition"] == "reached > 1.5 mm" and flow[2]["then"][0]["move"] == 1
+
+
+def test_a_let_in_a_setpoint_is_bound_when_the_move_starts():
+    text = (_y("10 mm/s", "y position > 2 mm => next") + "let speed = y position / 1 s\n"
+            + _y("speed", "time > 0.5 s => next"))
+    plan, r = _run(text)
+    assert r.outcome == "done"
+    assert plan.sequence[1].directions["y"].setpoint is None  # not known when compiled
+    t, sp, mv = r.trace["t"], r.trace["sp_y"], r.trace["move"]
+    held = [sp[k] for k in range(len(t)) if mv[k] == 1]
+    assert held[0] == pytest.approx(r.moves[0].final["y"], rel=1e-9) and max(held) == min(held)
+
+
+def test_done_at_the_top_level_ends_the_program():
+    plan, r = _run("let a = time\n" + _y("0 mm/s", "time > 0.04 s => done") + _y("0 mm/s", "time > 0.04 s => next"))
+    assert r.outcome == "done" and len(r.moves) == 1
+
+
+def test_programs_without_control_flow_have_no_flow():
+    plan = compile_program(FRAME + _y("0 mm/s", "time > 0.1 s => done"))
+    assert plan.flow is None and "flow" not in plan.to_json()

@@ -269,6 +269,7 @@ class _Checker:
         self.directions = SPACES[self.space]
         self.arg_dims: dict[tuple[str, str], Dim] = {}
         self.param_lines: dict[str, int] = {}
+        self.let_lines: dict[str, list[int]] = {}  # every `let` of the program, by name
 
     # ---- reporting ---------------------------------------------------------------------------
 
@@ -309,8 +310,13 @@ class _Checker:
             if isinstance(stmt, ast.ParamStmt):
                 self.visit(stmt, self.params)
         self._collect_arg_dims(statements)
+        # the top level runs in order: its `let`s hold from where they stand (a layer over the
+        # params); declarations see the params only
+        top: MutableMapping[str, _Sym] = ChainMap({}, self.params)
         for stmt in statements:
-            if not isinstance(stmt, ast.ParamStmt):
+            if isinstance(stmt, _FLOW):
+                self.visit(stmt, top)
+            elif not isinstance(stmt, ast.ParamStmt):
                 self.visit(stmt, self._global_scope())
         self._check_recursion()
 
@@ -346,6 +352,9 @@ class _Checker:
         for s in statements:
             if isinstance(s, ast.ParamStmt):
                 self.param_lines.setdefault(s.name, s.span.line)
+        for s in _flow_walk(statements, into_tasks=True):
+            if isinstance(s, ast.LetStmt):
+                self.let_lines.setdefault(s.name, []).append(s.span.line)
         robots = [s for s in statements if isinstance(s, ast.RobotStmt)]
         for extra in robots[1:]:
             self.error(extra, f"a second `robot` block; the robot is already described at line {robots[0].span.line}",
@@ -364,8 +373,8 @@ class _Checker:
 
     def _collect_arg_dims(self, statements) -> None:
         """Dimensions of task arguments without a default, taken from the `run` calls."""
-        runs = [s for s in statements if isinstance(s, ast.RunStmt)]
-        runs += [b for t in self.tasks.values() for b in t.body if isinstance(b, ast.RunStmt)]
+        runs = [s for s in _flow_walk(statements) if isinstance(s, ast.RunStmt)]
+        runs += [b for t in self.tasks.values() for b in _flow_walk(t.body) if isinstance(b, ast.RunStmt)]
         dims = {name: sym.dim for name, sym in self.params.items()}
         for run in runs:
             task = self.tasks.get(run.task)
@@ -381,9 +390,15 @@ class _Checker:
     # ---- expressions -------------------------------------------------------------------------
 
     def expect(self, expr: ast.Node, want: Want, scope: dict[str, _Sym], place: str, *,
-               ramp: bool = False, context_hint: Callable[[Dim], str | None] | None = None) -> Optional[Value]:
-        """Check ``expr`` against ``want``; return its value when it is a known constant."""
+               ramp: bool = False, context_hint: Callable[[Dim], str | None] | None = None,
+               runtime: bool = False) -> Optional[Value]:
+        """Check ``expr`` against ``want``; return its value when it is a known constant.
+
+        ``runtime``: the value may be decided when the program runs, so it may use a `let`
+        (setpoints, feedforward, `move to` targets); elsewhere a `let` is an error."""
         if not self._allowed(expr, ramp=ramp, percent=want.percent, measure=False, place=place):
+            return None
+        if not runtime and not self._no_lets(expr, scope, place):
             return None
         dim = self.dim_of(expr, scope)
         if dim is None:
@@ -397,6 +412,19 @@ class _Checker:
         if value is not None:
             self._range(expr, want, value, place)
         return value
+
+    def _no_lets(self, expr: ast.Node, scope, place: str) -> bool:
+        """False (and an error) when ``expr`` uses a `let` where a value is needed before the run."""
+        ok = True
+        for node in ast.walk(expr):
+            if isinstance(node, ast.Name):
+                sym = scope.get(node.id)
+                if sym is not None and sym.kind == "let":
+                    self.error(node, f"`{node.id}` is a `let`, known only when the program runs; {place} "
+                               "must be known before", "use a param here; a `let` may be used in conditions, "
+                               "setpoints and `move to` targets", code="misplaced")
+                    ok = False
+        return ok
 
     def _ramp_arguments(self, expr: ast.Node, want: Want, scope, place: str) -> None:
         """A `ramp` must last a positive time (a negative one used to act as a step), and a ramp
@@ -461,6 +489,18 @@ class _Checker:
             return None
 
     def _unknown_name(self, node: ast.Name, scope: dict[str, _Sym]) -> None:
+        lets = self.let_lines.get(node.id)
+        if lets and node.id not in scope:
+            after = [line for line in lets if line > node.span.line]
+            if after:
+                self.error(node, f"`{node.id}` is used before its `let` at line {after[0]} is reached",
+                           "a `let` is evaluated when the program reaches it; move it above this use",
+                           code="let-order")
+            else:
+                self.error(node, f"`{node.id}` (the `let` at line {lets[-1]}) is not visible here",
+                           "a `let` holds for the rest of its own block (task, `retry`, `if` or the top "
+                           "level); write it in the block that uses it", code="let-order")
+            return
         later = self.param_lines.get(node.id)
         if later is not None and node.id not in scope:
             self.error(node, f"param `{node.id}` is used before its definition at line {later}",
@@ -835,6 +875,8 @@ class _Checker:
             if not self._allowed(arg.value, ramp=False, percent=True, measure=False,
                                  place=f"argument `{param.name}`"):
                 continue
+            if not self._no_lets(arg.value, scope, f"argument `{param.name}`"):
+                continue
             dim = self.dim_of(arg.value, scope)
             if dim is None:
                 continue
@@ -852,10 +894,71 @@ class _Checker:
                     self.error(arg.value, f"expected {_in_units(want)} for `{param.name}`, got {describe(dim)}",
                                f"`{param.name}` of task `{task.name}` is {describe(want)}", code="unit")
 
+    # ---- control flow (DESIGN.md §9) --------------------------------------------------------
+
+    def _block(self, items, scope) -> None:
+        """The statements of a block, in order, in a scope of their own (their `let`s end with it)."""
+        inner: MutableMapping[str, _Sym] = ChainMap({}, scope)
+        for item in items:
+            self.visit(item, inner)
+
+    def visit_RetryStmt(self, node: ast.RetryStmt, scope) -> None:
+        value = self.expect(node.times, RETRIES, scope, "the number of tries")
+        if value is not None and value.magnitude != int(value.magnitude):
+            self.error(node.times, f"the number of tries must be a whole number, got {self.source(node.times)}",
+                       "write e.g. `retry 3 times`", code="range")
+        self._block(node.body, scope)
+        if node.on_fail is not None:
+            self._block(node.on_fail, scope)
+        if not _can_fail(node.body, self.tasks, set()):
+            self.warn(_head(node, "retry"), "this `retry` can never try again: nothing in its body can fail",
+                      "a try ends with a `fail` outcome of an `until` line (its own moves or the tasks it runs)",
+                      code="never-fails")
+
+    def visit_IfStmt(self, node: ast.IfStmt, scope) -> None:
+        for held in (n for n in ast.walk(node.cond) if isinstance(n, ast.Held)):
+            self.error(held, "`for` has no meaning in an `if`: the condition is decided once, when it is reached",
+                       "wait in an `until` first, e.g. `until y force > 5 N for 0.2 s`", code="misplaced")
+        self.visit(node.cond, scope)
+        if not self._reads_the_run(node.cond, scope):
+            ever, always = _views(node.cond, self, scope)
+            truth = "always true" if always else ("always false" if not ever else "fixed before the run")
+            self.warn(_head(node, "if"), f"this `if` is decided before the program runs: its condition is {truth}",
+                      "an `if` reads a measurement or a `let`; a condition of params and numbers never changes",
+                      code="constant-if")
+        self._block(node.body, scope)
+        if node.orelse is not None:
+            self._block(node.orelse, scope)
+
+    def _reads_the_run(self, cond: ast.Node, scope) -> bool:
+        """Whether a condition reads a measurement or a `let` (else it is decided by the program)."""
+        for n in ast.walk(cond):
+            if isinstance(n, ast.Measure):
+                return True
+            if isinstance(n, ast.Name):
+                sym = scope.get(n.id)
+                if sym is not None and sym.kind == "let":
+                    return True
+        return False
+
+    def visit_LetStmt(self, node: ast.LetStmt, scope) -> None:
+        where = self._find(node, r"let\s+(\w+)")
+        if node.name in MEASUREMENT_NAMES:
+            self._shadows_measurement(node, "let", r"let\s+(\w+)")
+        elif node.name in scope:
+            sym = scope[node.name]
+            self.error(where, f"`{node.name}` is already a {sym.kind} (line {sym.line}); a `let` gives a new name",
+                       "give the `let` another name", code="duplicate")
+            return
+        dim = None
+        if self._allowed(node.value, ramp=False, percent=False, measure=True, place="a `let`"):
+            dim = self.dim_of(node.value, scope, self._measure_dim)
+        scope[node.name] = _Sym(dim, None, node.span.line, "let")
+
     def _check_recursion(self) -> None:
         """Tasks that run themselves (each cycle once), and chains of runs nested deeper than
         :data:`MAX_TASK_DEPTH`. Iterative, so a chain of 950 tasks is an error, not a crash."""
-        calls = {name: [b for b in t.body if isinstance(b, ast.RunStmt) and b.task in self.tasks]
+        calls = {name: [b for b in _flow_walk(t.body) if isinstance(b, ast.RunStmt) and b.task in self.tasks]
                  for name, t in self.tasks.items()}
         reported: set[frozenset] = set()
         depth: dict[str, int] = {}  # levels of tasks below and including a finished task
@@ -1010,11 +1113,11 @@ class _Checker:
 
     def visit_VelocityDir(self, node: ast.VelocityDir, scope) -> None:
         self.expect(node.value, setpoint_want(node.direction, "velocity"), scope, "a setpoint", ramp=True,
-                    context_hint=lambda d: self._rotation_hint(node.direction, "velocity", d))
+                    context_hint=lambda d: self._rotation_hint(node.direction, "velocity", d), runtime=True)
 
     def visit_ForceDir(self, node: ast.ForceDir, scope) -> None:
         self.expect(node.value, setpoint_want(node.direction, "force"), scope, "a setpoint", ramp=True,
-                    context_hint=lambda d: self._rotation_hint(node.direction, "force", d))
+                    context_hint=lambda d: self._rotation_hint(node.direction, "force", d), runtime=True)
         if node.law is not None:
             self.visit(node.law, scope)
         if node.limit is not None:  # the speed cap: a positive speed of the direction's kind
@@ -1115,6 +1218,38 @@ class _Checker:
                 return
         self.error(node, f"cannot compare {describe(left)} with {describe(right)}",
                    "both sides of a comparison need the same kind of unit", code="unit")
+
+
+_FLOW = (ast.MoveStmt, ast.RunStmt, ast.RetryStmt, ast.IfStmt, ast.LetStmt)
+
+#: `retry N times`: a whole number of tries, at least 1
+RETRIES = PLAIN._replace(what="a number of tries", positive=True, low=1.0, high=1000.0)
+
+
+def _flow_walk(statements, into_tasks: bool = False):
+    """The statements of a block and of the blocks inside it (`retry`, `on fail`, `if`, `else`),
+    depth first; with ``into_tasks`` the bodies of tasks as well."""
+    for s in statements:
+        yield s
+        if isinstance(s, ast.RetryStmt):
+            yield from _flow_walk(s.body + (s.on_fail or ()), into_tasks)
+        elif isinstance(s, ast.IfStmt):
+            yield from _flow_walk(s.body + (s.orelse or ()), into_tasks)
+        elif into_tasks and isinstance(s, ast.TaskStmt):
+            yield from _flow_walk(s.body, into_tasks)
+
+
+def _can_fail(statements, tasks: Mapping[str, ast.TaskStmt], seen: set) -> bool:
+    """Whether running ``statements`` can end in a `fail` outcome (a safe stop is not one)."""
+    for s in _flow_walk(statements):
+        if isinstance(s, ast.MoveStmt) and s.until is not None:
+            if any(line.outcome.kind == "fail" for line in s.until.lines):
+                return True
+        elif isinstance(s, ast.RunStmt) and s.task in tasks and s.task not in seen:
+            seen.add(s.task)
+            if _can_fail(tasks[s.task].body, tasks, seen):
+                return True
+    return False
 
 
 def _head(node: ast.Node, keyword: str) -> tuple[int, int, int]:

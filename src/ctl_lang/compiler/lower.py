@@ -32,8 +32,9 @@ from ..units import (ANGLE, ANGULAR_VELOCITY, COMPLIANCE_ANGULAR, COMPLIANCE_LIN
                      format_quantity)
 from ..space import PERPENDICULAR
 from . import design, predict, spatial, stability
-from .plan import (PLANAR_DIRECTIONS, SPATIAL_DIRECTIONS, DirectionPlan, FeedforwardPlan, FramePlan,
-                   LawPlan, MovePlan, RobotPlan, TaskPlan, UntilPlan, Warning_, WorldPlan, is_rotation)
+from .plan import (PLANAR_DIRECTIONS, SPATIAL_DIRECTIONS, DirectionPlan, FeedforwardPlan, FramePlan, IfStep,
+                   LawPlan, LetStep, MoveStep, MovePlan, RetryStep, RobotPlan, RunStep, TaskPlan, UntilPlan,
+                   Warning_, WorldPlan, flow_moves, has_control_flow, is_rotation)
 
 __all__ = ["lower", "compile_warnings", "Lowerer", "HANDLED_BY_PARENT", "HANDLED_BY_EXPR"]
 
@@ -128,6 +129,8 @@ class Lowerer:
         self._checker_warning_lines = {getattr(d, "line", 0) for d in getattr(checked, "warnings", [])
                                        if "never end" in d.message or "forever" in d.message}
         self.space = "planar"
+        self._has_flow = False  # the program uses `retry`, `if` or `let` (TaskPlan.flow)
+        self._lets: dict[str, Dim] = {}  # the `let`s visible where lowering is, and their dimensions
         self._move_warnings: list[Warning_] = []  # collected while one move is lowered
         self._steady: dict[str, float] = {}  # steady setpoint of each direction of that move
 
@@ -141,16 +144,16 @@ class Lowerer:
             self._apply_robot_model()
             self._parsed_overrides = self._parse_overrides()
             self.visit(program)
-            sequence, tasks = self._lower_tasks()
+            sequence, tasks, flow = self._lower_tasks()
         except _Abort:
-            sequence, tasks = [], {}
+            sequence, tasks, flow = [], {}, None
         if self.errors:
             raise CtlSemanticError(_dedupe(self.errors), source=self.text or None)
         warnings = list(self.global_warnings)
         for move in [*sequence, *(m for moves in tasks.values() for m in moves)]:
             warnings.extend(move.warnings)
         return TaskPlan(robot=self.robot, world=self.world, tasks=tasks, sequence=sequence,
-                        warnings=_dedupe_warnings(warnings), source=self.path)
+                        warnings=_dedupe_warnings(warnings), source=self.path, flow=flow)
 
     def visit(self, node: ast.Node, *args):
         method = getattr(self, f"visit_{type(node).__name__}", None)
@@ -185,10 +188,31 @@ class Lowerer:
             self._expr_error(exc, values)
 
     def _resolve(self, node: ast.Node, values: Mapping[str, ex.Value]) -> ast.Node:
+        if self._lets and self._uses_lets(node):
+            return self._resolve_around_lets(node, values)
         try:
             return ex.resolve(node, values)
         except ex.DimensionError as exc:
             self._expr_error(exc, values)
+
+    def _uses_lets(self, node: ast.Node) -> bool:
+        return any(isinstance(n, ast.Name) and n.id in self._lets for n in ast.walk(node))
+
+    def _resolve_around_lets(self, node: ast.Node, values) -> ast.Node:
+        """Resolve what does not depend on a `let`; the `let` names stay, bound when the run
+        reaches them (runtime/flow.py)."""
+        if isinstance(node, ast.Name) and node.id in self._lets:
+            return node
+        if not self._uses_lets(node):
+            return self._resolve(node, values)
+        if isinstance(node, ast.BinOp):
+            return ast.BinOp(node.op, self._resolve_around_lets(node.left, values),
+                             self._resolve_around_lets(node.right, values), node.span)
+        if isinstance(node, ast.Neg):
+            return ast.Neg(self._resolve_around_lets(node.operand, values), node.span)
+        if isinstance(node, ast.Call):
+            return ast.Call(node.func, tuple(self._resolve_around_lets(a, values) for a in node.args), node.span)
+        return node
 
     def _expr_error(self, exc: ex.DimensionError, values):
         hint = exc.hint
@@ -471,6 +495,13 @@ class Lowerer:
             return None
         return self._lower_move(node, scope)
 
+    def _top_level_flow(self, node: ast.Node) -> None:
+        """A top-level `retry`, `if` or `let`: lowered in order with the runs and moves."""
+        self.top_level.append(node)
+        self._has_flow = True
+
+    visit_RetryStmt = visit_IfStmt = visit_LetStmt = _top_level_flow
+
     # ---- tasks and runs -------------------------------------------------------------------------
 
     def _task_named(self, name: str, node: ast.Node) -> ast.TaskStmt:
@@ -529,16 +560,51 @@ class Lowerer:
         return values
 
     def _expand(self, task: ast.TaskStmt, values: dict[str, ex.Value], stack: tuple = ()) -> list[MovePlan]:
+        """Every move of one run of ``task``, in the order written."""
+        return flow_moves(self._task_steps(task, values, stack))
+
+    def _task_steps(self, task: ast.TaskStmt, values, stack: tuple = ()) -> list:
         if task.name in stack:
             self._raise_now(task, f"task `{task.name}` runs itself (through {' → '.join(stack + (task.name,))})")
-        scope = _Scope(task.name, values)
-        moves: list[MovePlan] = []
-        for item in task.body:
-            if isinstance(item, ast.RunStmt):
-                moves.extend(self.visit_RunStmt(item, scope, stack + (task.name,)))
-            else:
-                moves.append(self.visit(item, scope))
-        return moves
+        outer, self._lets = self._lets, {}  # a task sees its arguments and the params, no caller's `let`
+        try:
+            return self._steps(task.body, _Scope(task.name, values), stack + (task.name,))
+        finally:
+            self._lets = outer
+
+    def _steps(self, items, scope: _Scope, stack: tuple) -> list:
+        """The steps of a block (DESIGN.md §9); its `let`s end with it."""
+        outer = dict(self._lets)
+        try:
+            return [self._step(item, scope, stack) for item in items]
+        finally:
+            self._lets = outer
+
+    def _step(self, item: ast.Node, scope: _Scope, stack: tuple):
+        if isinstance(item, ast.MoveStmt):
+            return MoveStep(self._lower_move(item, scope))
+        if isinstance(item, ast.RunStmt):
+            task = self._task_named(item.task, item)
+            values = self._bind_args(task, item, scope.values)
+            return RunStep(task.name, item.span.line, self._task_steps(task, values, stack))
+        if isinstance(item, ast.RetryStmt):
+            times = self._number(item.times, scope.values, (DIMENSIONLESS,), "the number of tries")
+            return RetryStep(int(times), self._steps(item.body, scope, stack),
+                             self._steps(item.on_fail or (), scope, stack), item.span.line)
+        if isinstance(item, ast.IfStmt):
+            return IfStep(self.visit(item.cond, scope), self._steps(item.body, scope, stack),
+                          self._steps(item.orelse or (), scope, stack), item.span.line)
+        if isinstance(item, ast.LetStmt):
+            value = self._resolve(item.value, scope.values)
+            from ..check import measure_dim
+            try:
+                dim = ex.infer(value, self._lets, lambda m: measure_dim(m.direction, m.quantity))
+            except ex.DimensionError as exc:
+                self._expr_error(exc, scope.values)
+            self._lets[item.name] = dim
+            from ..units import canonical_unit
+            return LetStep(item.name, value, canonical_unit(dim) or "", item.span.line)
+        raise TypeError(f"the lowering has no step for {type(item).__name__}")  # a bug of ours
 
     def _lower_tasks(self) -> tuple[list[MovePlan], dict[str, list[MovePlan]]]:
         main_scope = _Scope(MAIN_TASK, self.params)
@@ -547,19 +613,20 @@ class Lowerer:
             if isinstance(node, ast.RunStmt):
                 first_run.setdefault(node.task, node)
         sequence: list[MovePlan] = []
+        flow = None
         if self.only_task is not None:
-            if self.only_task == MAIN_TASK and MAIN_TASK not in self.tasks:
-                sequence = [self._lower_move(m, main_scope) for m in self.top_level if isinstance(m, ast.MoveStmt)]
+            if self.only_task == MAIN_TASK and MAIN_TASK not in self.tasks:  # the bare moves (and flow)
+                steps = self._steps([n for n in self.top_level if not isinstance(n, ast.RunStmt)
+                                     or self._has_flow], main_scope, ())
             else:
                 task = self._task_named(self.only_task, None)
-                sequence = self._expand(task, self._bind_args(task, None, self.params))
+                steps = [RunStep(task.name, task.span.line,
+                                 self._task_steps(task, self._bind_args(task, None, self.params)))]
         else:
-            for node in self.top_level:
-                if isinstance(node, ast.RunStmt):
-                    task = self._task_named(node.task, node)
-                    sequence.extend(self._expand(task, self._bind_args(task, node, self.params)))
-                else:
-                    sequence.append(self._lower_move(node, main_scope))
+            steps = self._steps(self.top_level, main_scope, ())
+        sequence = flow_moves(steps)
+        if self._has_flow or has_control_flow(steps):
+            flow = steps
         tasks: dict[str, list[MovePlan]] = {}
         for name, task in self.tasks.items():
             run = first_run.get(name)
@@ -572,9 +639,13 @@ class Lowerer:
                 continue
             tasks[name] = self._expand(task, values)
         bare = [m for m in self.top_level if isinstance(m, ast.MoveStmt)]
-        if bare:
+        if flow is not None:  # the top level's own moves, in its blocks too (they may use its `let`s)
+            main = [m for m in sequence if m.task == MAIN_TASK]
+            if main:
+                tasks[MAIN_TASK] = main
+        elif bare:
             tasks[MAIN_TASK] = [self._lower_move(m, main_scope) for m in bare]
-        return sequence, tasks
+        return sequence, tasks, flow
 
     # ---- moves ---------------------------------------------------------------------------------
 
@@ -626,8 +697,16 @@ class Lowerer:
                 f"`{v}` in force as well"))
 
     def _setpoint(self, node: ast.Node, scope: _Scope, dims, what: str):
-        """(value at t = 0, resolved node if time-varying, steady value) of a setpoint."""
+        """(value at t = 0, resolved node if time-varying, steady value) of a setpoint; a setpoint
+        that uses a `let` is known only when the run reaches the move: (None, node, None)."""
         resolved = self._resolve(node, scope.values)
+        if self._lets and self._uses_lets(resolved):
+            try:
+                dim = ex.infer(resolved, self._lets)
+            except ex.DimensionError as exc:
+                self._expr_error(exc, scope.values)
+            self._expect(node, ex.Value(0.0, dim), dims, what)
+            return None, resolved, None
         if ex.is_constant(resolved):
             value = self._expect(node, self._eval(resolved, {}), dims, what)
             return float(value.magnitude), None, float(value.magnitude)
@@ -668,7 +747,8 @@ class Lowerer:
     def visit_VelocityDir(self, node: ast.VelocityDir, scope: _Scope) -> DirectionPlan:
         dims = (ANGULAR_VELOCITY,) if is_rotation(node.direction) else (VELOCITY,)
         value, expr_node, steady = self._setpoint(node.value, scope, dims, f"the velocity of `{node.direction}`")
-        self._steady[node.direction] = steady
+        if steady is not None:
+            self._steady[node.direction] = steady
         return DirectionPlan(node.direction, "velocity", value, expr_node,
                              compliance=self._compliance(node.direction),
                              line=node.span.line, col=node.span.col)
@@ -688,13 +768,15 @@ class Lowerer:
                                f"the speed limit of `{node.direction}`")
             if not cap > 0:
                 self._error(node.limit, f"the speed limit of `{node.direction}` must be positive", fatal=True)
+        known = steady is not None  # not known at compile time: a setpoint that uses a `let`
         plan = DirectionPlan(node.direction, "force", value, expr_node, law=law, compliance=c, K_vx=K_vx,
-                             approach_speed=predict.approach_speed(K_vx, steady, cap), speed_limit=cap,
-                             line=node.span.line, col=node.span.col)
-        self._steady[node.direction] = steady
+                             approach_speed=predict.approach_speed(K_vx, steady, cap) if known else None,
+                             speed_limit=cap, line=node.span.line, col=node.span.col)
         plan.predictions["K_vx"] = K_vx
-        plan.predictions["approach_speed"] = plan.approach_speed  # eq. (15), min(K_vx·F_d, limit)
-        plan.predictions["contact_loss_speed"] = predict.contact_loss_speed(K_vx, steady, cap)  # eq. (17)
+        if known:
+            self._steady[node.direction] = steady
+            plan.predictions["approach_speed"] = plan.approach_speed  # eq. (15), min(K_vx·F_d, limit)
+            plan.predictions["contact_loss_speed"] = predict.contact_loss_speed(K_vx, steady, cap)  # eq. (17)
         if self.robot.resolution > 0 and not rotation:
             plan.predictions["limit_cycle_bound"] = predict.limit_cycle_bound(c, self.robot.resolution)  # eq. (21)
         self._stability(plan, node.law or node, f"the force law of `{node.direction}`")

@@ -17,7 +17,8 @@ from ..syntax import ast
 from ..syntax.printer import cond_text, expr_text
 
 __all__ = ["LawPlan", "DirectionPlan", "FramePlan", "FeedforwardPlan", "UntilPlan", "MovePlan",
-           "RobotPlan", "WorldPlan", "Warning_", "TaskPlan", "PLANAR_DIRECTIONS", "is_rotation"]
+           "RobotPlan", "WorldPlan", "Warning_", "TaskPlan", "PLANAR_DIRECTIONS", "is_rotation",
+           "MoveStep", "RunStep", "RetryStep", "IfStep", "LetStep", "flow_moves", "has_control_flow"]
 
 PLANAR_DIRECTIONS = PLANAR.directions
 SPATIAL_DIRECTIONS = SPATIAL.directions
@@ -280,6 +281,102 @@ class WorldPlan:
         return {"name": self.name, "path": self.path, "params": dict(self.params), "space": self.space}
 
 
+# ---- control flow (DESIGN.md §9): the program as plain data the executor walks -----------------
+# A flow is a list of steps. Names are resolved; a `let` stays a Name in the expressions that use
+# it and is bound when the run reaches it (runtime/flow.py), so nothing is parsed at run time.
+
+@dataclass
+class MoveStep:
+    """Run one move (``move`` is also in ``TaskPlan.sequence``, at the index the trace names)."""
+
+    move: MovePlan
+
+    def to_json(self, index: dict) -> dict:
+        return {"step": "move", "line": self.move.line, "move": index.get(id(self.move))}
+
+
+@dataclass
+class RunStep:
+    """``run TASK``: the task's steps with its arguments bound; a `done` inside ends it here."""
+
+    task: str
+    line: int
+    body: list
+
+    def to_json(self, index: dict) -> dict:
+        return {"step": "run", "task": self.task, "line": self.line, "body": [s.to_json(index) for s in self.body]}
+
+
+@dataclass
+class RetryStep:
+    """``retry N times { body } [on fail { on_fail }]``."""
+
+    times: int
+    body: list
+    on_fail: list
+    line: int
+
+    def to_json(self, index: dict) -> dict:
+        return {"step": "retry", "line": self.line, "times": self.times,
+                "body": [s.to_json(index) for s in self.body],
+                "on_fail": [s.to_json(index) for s in self.on_fail]}
+
+
+@dataclass
+class IfStep:
+    """``if cond { then } [else { otherwise }]``: ``cond`` a resolved condition (no ``for``)."""
+
+    cond: ast.Node
+    then: list
+    otherwise: list
+    line: int
+
+    def to_json(self, index: dict) -> dict:
+        return {"step": "if", "line": self.line, "condition": cond_text(self.cond),
+                "then": [s.to_json(index) for s in self.then],
+                "else": [s.to_json(index) for s in self.otherwise]}
+
+
+@dataclass
+class LetStep:
+    """``let NAME = EXPR``: ``expr`` resolved (it may read measurements and earlier lets);
+    ``unit`` the canonical unit of its value ("" for a plain number)."""
+
+    name: str
+    expr: ast.Node
+    unit: str
+    line: int
+
+    def to_json(self, index: dict) -> dict:
+        return {"step": "let", "line": self.line, "name": self.name, "value": expr_text(self.expr),
+                "unit": self.unit}
+
+
+def flow_moves(steps) -> list:
+    """Every MovePlan of a flow, in the order written (each branch and `on fail` included)."""
+    out: list = []
+    for s in steps:
+        if isinstance(s, MoveStep):
+            out.append(s.move)
+        elif isinstance(s, RunStep):
+            out += flow_moves(s.body)
+        elif isinstance(s, RetryStep):
+            out += flow_moves(s.body) + flow_moves(s.on_fail)
+        elif isinstance(s, IfStep):
+            out += flow_moves(s.then) + flow_moves(s.otherwise)
+    return out
+
+
+def has_control_flow(steps) -> bool:
+    """Whether a flow holds a `retry`, an `if` or a `let` anywhere."""
+    for s in steps:
+        if isinstance(s, (RetryStep, IfStep, LetStep)):
+            return True
+        if isinstance(s, RunStep) and has_control_flow(s.body):
+            return True
+    return False
+
+
 @dataclass
 class TaskPlan:
     """A compiled program: robot, world, each task's moves, and the moves in run order."""
@@ -290,10 +387,17 @@ class TaskPlan:
     sequence: list[MovePlan]  # what `ctl run` executes, in order (runs expanded)
     warnings: list[Warning_] = field(default_factory=list)
     source: str = "<input>"
+    # the program's steps when it uses `retry`, `if` or `let` (None: `sequence` is the whole
+    # program, run move after move as it always was); ``sequence`` then lists every move once
+    flow: Optional[list] = None
 
     def to_json(self) -> dict:
-        return {"source": self.source,
-                "tasks": {name: {"moves": [m.to_json() for m in moves]} for name, moves in self.tasks.items()},
-                "sequence": [{"task": m.task, "line": m.line} for m in self.sequence],
-                "robot": self.robot.to_json(), "world": self.world.to_json(),
-                "warnings": [w.to_json() for w in self.warnings]}
+        out = {"source": self.source,
+               "tasks": {name: {"moves": [m.to_json() for m in moves]} for name, moves in self.tasks.items()},
+               "sequence": [{"task": m.task, "line": m.line} for m in self.sequence],
+               "robot": self.robot.to_json(), "world": self.world.to_json(),
+               "warnings": [w.to_json() for w in self.warnings]}
+        if self.flow is not None:  # `move` of a step: its index in `sequence`
+            index = {id(m): i for i, m in enumerate(self.sequence)}
+            out["flow"] = [s.to_json(index) for s in self.flow]
+        return out

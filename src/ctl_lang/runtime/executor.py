@@ -26,7 +26,8 @@ force-controlled carry over (``RunResult.carry`` hands them to a later ``execute
 Outcomes: ``next`` starts the next move; ``done`` ends the task the move belongs to (its
 remaining moves, and those of tasks it runs, are skipped) and the program goes on after that
 ``run``; ``fail`` ends the whole program (exit code 1). A fault ends it in a safe stop (exit 3,
-see :mod:`ctl_lang.runtime.supervise`).
+see :mod:`ctl_lang.runtime.supervise`). A program with ``retry``, ``if`` or ``let`` has a
+``plan.flow``, walked by :mod:`ctl_lang.runtime.flow` (a ``fail`` then ends the innermost try).
 
 Frame orientation ``tracked`` starts aligned with the tool's orientation, unless the previous
 move ran in the same tracked frame: then it keeps where that move left it (so an approach and
@@ -208,6 +209,11 @@ class _Runner:
         try:
             with self.watchdog, self.ctrl_c:  # Ctrl-C: a flag the tick loop polls (supervise.py)
                 i = 0
+                flow = getattr(self.plan, "flow", None)
+                if flow is not None:  # retry / if / let: the flow's steps (runtime/flow.py)
+                    from .flow import run_flow
+                    outcome, message = run_flow(self, flow)
+                    i = len(seq)
                 while i < len(seq):
                     result = self._run_move(i, seq[i])
                     self.moves.append(result)

@@ -20,7 +20,7 @@ __all__ = [
     "Tuple", "RobotChoice", "ParamStmt", "FrameStmt", "OriginTool", "OriginWorld", "Orientation", "Constraint",
     "Feedforward", "TaskStmt", "TaskParam", "RunStmt", "CallArg",
     "MoveStmt", "VelocityDir", "ForceDir", "TrackDir", "Law",
-    "Until", "UntilLine", "Outcome", "Program",
+    "Until", "UntilLine", "Outcome", "RetryStmt", "IfStmt", "LetStmt", "Program",
     "node_classes", "iter_children", "walk",
 ]
 
@@ -444,11 +444,45 @@ class TaskStmt(Node):
 
     name: str
     params: tuple[TaskParam, ...]
-    body: tuple[Union[MoveStmt, RunStmt], ...]
+    body: tuple["Statement", ...]  # moves, runs, retry, if, let
     span: Span = _span()
 
 
-Statement = Union[WorldStmt, RobotStmt, ParamStmt, FrameStmt, TaskStmt, RunStmt, MoveStmt]
+@dataclass(frozen=True)
+class RetryStmt(Node):
+    """``retry N times { … } [on fail { … }]``: a ``fail`` inside ends a try; ``on fail`` runs
+    between tries; after the last try the retry fails with the last message (DESIGN.md §9).
+    ``on_fail`` is None when the statement has no ``on fail`` block."""
+
+    times: Expr
+    body: tuple["Statement", ...]
+    on_fail: Optional[tuple["Statement", ...]]
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class IfStmt(Node):
+    """``if COND { … } [else { … }]``: decided once, when reached, on the latest reading.
+    ``orelse`` is None without ``else``; ``else if …`` is an ``else`` holding one IfStmt."""
+
+    cond: Cond
+    body: tuple["Statement", ...]
+    orelse: Optional[tuple["Statement", ...]]
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class LetStmt(Node):
+    """``let NAME = EXPR``: evaluated once when reached (it may read measurements), then a
+    constant with the expression's dimension for the rest of its block."""
+
+    name: str
+    value: Expr
+    span: Span = _span()
+
+
+Statement = Union[WorldStmt, RobotStmt, ParamStmt, FrameStmt, TaskStmt, RunStmt, MoveStmt, RetryStmt,
+                  IfStmt, LetStmt]
 
 
 @dataclass(frozen=True)

@@ -247,11 +247,59 @@ def _task(s: ast.TaskStmt, level: int) -> list[_Line]:
     return _block(level, head, s, body)
 
 
-_GROUPED = (ast.ParamStmt, ast.RunStmt)
+def _items(items, level: int) -> list[_Line]:
+    """The statements of a ``retry``/``if`` block, one after the other (no blank lines)."""
+    out: list[_Line] = []
+    for item in items:
+        out += _statement(item, level)
+    return out
+
+
+def _branches(level: int, node: ast.Node, parts) -> list[_Line]:
+    """``head {`` items ``} keyword {`` items … ``}``: a statement of one or more blocks."""
+    out: list[_Line] = []
+    for k, (opening, items) in enumerate(parts):
+        body = _items(items, level + 1)
+        anchor = items[0].span.line if (k and items) else node.span.line
+        if k == 0:
+            out.append(_Line(level, f"{opening} {{", node.span.line))
+        else:
+            out.append(_Line(level, f"}} {opening} {{", anchor))
+        out += body
+    out.append(_Line(level, "}", node.span.end_line))
+    return out
+
+
+def _retry(s: ast.RetryStmt, level: int) -> list[_Line]:
+    parts = [(f"retry {expr_text(s.times)} times", s.body)]
+    if s.on_fail is not None:
+        parts.append(("on fail", s.on_fail))
+    return _branches(level, s, parts)
+
+
+def _if(s: ast.IfStmt, level: int) -> list[_Line]:
+    head = f"if {cond_text(s.cond)}"
+    if s.orelse is not None and len(s.orelse) == 1 and isinstance(s.orelse[0], ast.IfStmt):
+        # `else if`: the nested statement's lines follow `} else `
+        lines = _branches(level, s, [(head, s.body)])[:-1]
+        nested = _if(s.orelse[0], level)
+        return lines + [nested[0]._replace(text="} else " + nested[0].text)] + nested[1:]
+    parts = [(head, s.body)]
+    if s.orelse is not None:
+        parts.append(("else", s.orelse))
+    return _branches(level, s, parts)
+
+
+def _let(s: ast.LetStmt, level: int) -> list[_Line]:
+    return [_Line(level, f"let {s.name} = {expr_text(s.value)}", s.span.line)]
+
+
+_GROUPED = (ast.ParamStmt, ast.RunStmt, ast.LetStmt)
 
 _PRINTERS = {
     ast.WorldStmt: _world, ast.RobotStmt: _robot, ast.ParamStmt: _param, ast.FrameStmt: _frame,
     ast.TaskStmt: _task, ast.RunStmt: _run, ast.MoveStmt: _move,
+    ast.RetryStmt: _retry, ast.IfStmt: _if, ast.LetStmt: _let,
 }
 
 

@@ -250,6 +250,28 @@ class _ToAst:
             return ast.CallArg(str(items[0]), items[1], span)
         return ast.CallArg(None, items[0], span)
 
+    # control flow
+    def retry_stmt(self, span, items):
+        on_fail = items[2] if len(items) > 2 and items[2] is not None else None
+        return ast.RetryStmt(items[0], tuple(items[1]), tuple(on_fail) if on_fail is not None else None, span)
+
+    def on_fail(self, span, items):
+        return items[0]
+
+    def if_stmt(self, span, items):
+        orelse = items[2] if len(items) > 2 and items[2] is not None else None
+        return ast.IfStmt(items[0], tuple(items[1]), tuple(orelse) if orelse is not None else None, span)
+
+    def else_branch(self, span, items):
+        branch = items[0]
+        return (branch,) if isinstance(branch, ast.IfStmt) else branch
+
+    def block(self, span, items):
+        return _Seq(items, span)
+
+    def let_stmt(self, span, items):
+        return ast.LetStmt(str(items[0]), items[1], span)
+
     # moves
     def move_stmt(self, span, items):
         frame = str(items[0])

@@ -1,0 +1,2 @@
+frame f { origin at tool  orientation fixed to tool }
+let time = y position

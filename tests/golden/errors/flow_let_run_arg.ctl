@@ -1,0 +1,4 @@
+frame f { origin at tool  orientation fixed to tool }
+task t(d = 1 mm) { move compliantly in f { x: velocity 0 mm/s  y: velocity 0 mm/s  az: velocity 0 rad/s } until time > 1 s }
+let p = y position
+run t(d = p)

@@ -1,0 +1,3 @@
+frame f { origin at tool  orientation fixed to tool }
+let p = y position
+let p = x position
