@@ -557,3 +557,9 @@ def test_inf_as_a_number_is_blamed_where_it_is_written():
 def test_the_repl_validates_the_same_options(tmp_path, option, words):
     r = ctl("repl", *option, cwd=tmp_path, input=":list\n")
     assert r.returncode == 2 and words in r.stderr
+
+
+def test_a_scripted_repl_session_has_the_default_time_limit():
+    code, out, err = _session("frame f {\n    origin at tool\n    orientation fixed to tool\n}\n"
+                              + a_move(QUIET, "time > 1e9 s") + "\n")
+    assert code == 0 and "safe stop: --max-time 600 s reached" in out

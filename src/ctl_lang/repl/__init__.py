@@ -36,6 +36,10 @@ def main(file: str | None = None, *, world: str | None = None, seed: int = 0,
     stderr = stderr or sys.stderr
     if interactive is None:
         interactive = stdin.isatty() and stdout.isatty() and not json_lines
+    if max_time is None and not interactive:
+        # a script cannot press Ctrl-C: a move that never ends stops where `ctl run` would
+        from ..commands.run import DEFAULT_MAX_TIME
+        max_time = DEFAULT_MAX_TIME
 
     def write(stream):
         def out(text: str) -> None:
