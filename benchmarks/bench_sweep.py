@@ -18,7 +18,7 @@ The machine is shared: figures vary with the load of others. Every comparison ti
 engines in turn (1 worker, 2 workers, 1, 2, ...) so both meet the same load, takes the best of
 ``--repeat``, and prints the load average it ran under.
 
-    .venv/bin/python benchmarks/bench_sweep.py [--repeat 2] [--skip-dask] [--quick]
+    .venv/bin/python benchmarks/bench_sweep.py [--repeat 2] [--skip-dask] [--quick] [--part N]
 """
 
 from __future__ import annotations
@@ -124,8 +124,9 @@ def five_hundred(repeat: int) -> dict:
         startup = time.perf_counter() - started + max(warm_up(one), warm_up(two))
         best_of = interleaved(sweep, {1: one, 2: two}, repeat)
     walls = {w: timing[0] for w, timing in best_of.items()}
-    for workers, wall in walls.items():
-        print(f"  500 runs on {workers} local worker{'s' if workers > 1 else ' '}: {wall:6.1f} s (+ pool start-up)")
+    for workers, (wall, _, work) in best_of.items():
+        print(f"  500 runs on {workers} local worker{'s' if workers > 1 else ' '}: {wall:6.1f} s (+ pool start-up; "
+              f"workers busy {100 * work / (workers * wall):.0f} % of the time)")
     t = best_of[1][2] / n  # a run's CPU in a worker
     c = max(timing[1] for timing in best_of.values()) / n  # the parent's CPU per run
     print(f"  model T(n) = T0 + N * max(t / n, c) + t: a run t = {1000 * t:.1f} ms CPU, the parent "
@@ -144,13 +145,21 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=2, help="best of this many timings (default 2)")
     parser.add_argument("--skip-dask", action="store_true", help="leave out the Dask comparison")
     parser.add_argument("--quick", action="store_true", help="fewer 1 s runs, no 500-run sweep")
+    parser.add_argument("--part", type=int, action="append", choices=(1, 2, 3),
+                        help="run only this part (repeatable)")
     args = parser.parse_args(argv)
-    print("1. insertion map, runs per second by local workers")
-    local_scaling(args.repeat)
-    if not args.skip_dask:
+    parts = set(args.part or (1, 2, 3))
+    if args.skip_dask:
+        parts.discard(2)
+    if args.quick and not args.part:
+        parts.discard(3)
+    if 1 in parts:
+        print("1. insertion map, runs per second by local workers")
+        local_scaling(args.repeat)
+    if 2 in parts:
         print("2. runs of about 1 s: Dask LocalCluster beside local processes")
         dask_against_local(args.repeat, 6 if args.quick else 16)
-    if not args.quick:
+    if 3 in parts:
         print("3. a 500-run sweep by number of workers")
         five_hundred(args.repeat)
     return 0
