@@ -269,3 +269,73 @@ def test_done_at_the_top_level_ends_the_program():
 def test_programs_without_control_flow_have_no_flow():
     plan = compile_program(FRAME + _y("0 mm/s", "time > 0.1 s => done"))
     assert plan.flow is None and "flow" not in plan.to_json()
+
+
+# ---- move to ---------------------------------------------------------------------------------------
+
+def _pymunk(text: str):
+    pytest.importorskip("pymunk")
+    from ctl_lang.backends import PymunkBackend
+    plan = compile_program(text, "<test>")
+    return plan, execute(plan, PymunkBackend())
+
+
+def test_move_to_ends_on_the_pose_with_a_velocity_that_never_steps():
+    from ctl_lang.runtime.moveto import RAMP, TOLERANCE
+    plan, r = _pymunk("world wall { gap = 40 mm }\nmove to world (30 mm, 10 mm, 10 deg) at 20 mm/s\n"
+                      "move to tool (0 mm, -5 mm) at 20 mm/s\n")
+    assert r.outcome == "done"
+    first, second = r.moves
+    assert first.fired_text == "on the pose" and first.outcome == "next"
+    assert abs(first.final["x"] - 30.0) <= TOLERANCE and abs(first.final["y"] - 10.0) <= TOLERANCE
+    assert first.final["az"] == pytest.approx(0.17453, abs=TOLERANCE / 50)
+    # the tool target: 5 mm back along the tool's own y, turned 10 deg
+    import math
+    c, s = math.cos(first.final["az"]), math.sin(first.final["az"])
+    assert second.final["x"] == pytest.approx(first.final["x"] + 5 * s, abs=0.05)
+    assert second.final["y"] == pytest.approx(first.final["y"] - 5 * c, abs=0.05)
+    # commanded velocity: starts from rest, changes by no more than the ramp's acceleration
+    vx, vy, mv = r.trace["vx"], r.trace["vy"], r.trace["move"]
+    step = 20.0 / RAMP * 0.02  # mm/s per tick at the profile's acceleration
+    assert math.hypot(vx[0], vy[0]) <= step + 1e-9
+    jumps = [math.hypot(vx[k] - vx[k - 1], vy[k] - vy[k - 1]) for k in range(1, len(vx)) if mv[k] == mv[k - 1]]
+    assert max(jumps) <= 1.5 * step
+    speed = max(math.hypot(a, b) for a, b in zip(vx, vy))
+    assert speed == pytest.approx(20.0, rel=0.1)
+
+
+def test_a_guarded_move_to_stops_on_its_until():
+    plan, r = _pymunk("world wall { gap = 20 mm }\n"
+                      "move to tool (0 mm, 40 mm) at 10 mm/s until y force > 2 N => next\n")
+    assert r.outcome == "done"
+    m = r.moves[0]
+    assert m.fired_text == "y force > 2 N" and 15.0 < m.final["y"] < 25.0
+
+
+def test_move_to_fails_when_it_cannot_reach_the_pose():
+    # into the wall at 60 mm: the force limit stops it, or it fails as not on the pose
+    plan, r = _pymunk("world wall { gap = 10 mm }\nrobot { limit force 500 N }\n"
+                      "move to tool (0 mm, 12 mm) at 10 mm/s\n")
+    assert r.outcome in ("fail", "stopped")
+
+
+def test_move_to_in_the_spatial_loop():
+    from ctl_lang.backends.base import BackendOptions
+    from ctl_lang.backends.null import NullBackend
+    from ctl_lang.runtime.moveto import TOLERANCE
+    plan = compile_program("world wall3d\nmove to world (10 mm, -5 mm, 8 mm, 0 deg, 0 deg, 20 deg) at 20 mm/s\n", "t.ctl")
+    r = execute(plan, NullBackend(), options=BackendOptions(robot=plan.robot, world=plan.world,
+                                                             extra={"wrench": (0.0,) * 6}), watchdog=0)
+    assert r.outcome == "done", r.message
+    f = r.moves[0].final
+    assert r.moves[0].fired_text == "on the pose"
+    assert abs(f["x"] - 10) <= TOLERANCE and abs(f["y"] + 5) <= TOLERANCE and abs(f["z"] - 8) <= TOLERANCE
+    assert f["az"] == pytest.approx(0.349066, abs=1e-3)
+
+
+def test_compile_json_shows_the_target_and_its_ends():
+    plan = compile_program("move to tool (0 mm, -2 mm, 0 deg) at 20 mm/s\n")
+    move = plan.to_json()["tasks"]["main"]["moves"][0]
+    assert move["target"] == {"frame": "tool", "values": ["0 mm", "-2 mm", "0 rad"], "speed": 20.0}
+    assert [u["condition"] for u in move["until"]] == ["on the pose", "not on the pose in time"]
+    assert all(d["mode"] == "velocity" for d in move["directions"].values())

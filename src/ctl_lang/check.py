@@ -941,6 +941,24 @@ class _Checker:
                     return True
         return False
 
+    def visit_MoveToStmt(self, node: ast.MoveToStmt, scope) -> None:
+        n = sum(1 for d in self.directions if d in TRANSLATIONS)  # 2 planar, 3 spatial
+        counts = (n, len(self.directions))
+        if len(node.target) not in counts:
+            names = ", ".join(self.directions[:n])
+            angles = ", ".join(self.directions[n:])
+            self.error(node, f"`move to {node.frame}` takes {counts[0]} or {counts[1]} values in the {self.space} space "
+                       f"({names}, then {angles}), got {len(node.target)}",
+                       f"e.g. `move to {node.frame} ({', '.join('0 mm' for _ in range(n))}) at 20 mm/s`",
+                       code="move-to")
+        else:
+            for k, value in enumerate(node.target):
+                want = LENGTH if k < n else ANGLE
+                self.expect(value, want, scope, f"the `{self.directions[k]}` of the pose", runtime=True)
+        self.expect(node.speed, VELOCITY._replace(positive=True), scope, "the speed of `move to`")
+        if node.until is not None:
+            self.visit(node.until, scope)
+
     def visit_LetStmt(self, node: ast.LetStmt, scope) -> None:
         where = self._find(node, r"let\s+(\w+)")
         if node.name in MEASUREMENT_NAMES:
@@ -1220,7 +1238,7 @@ class _Checker:
                    "both sides of a comparison need the same kind of unit", code="unit")
 
 
-_FLOW = (ast.MoveStmt, ast.RunStmt, ast.RetryStmt, ast.IfStmt, ast.LetStmt)
+_FLOW = (ast.MoveStmt, ast.MoveToStmt, ast.RunStmt, ast.RetryStmt, ast.IfStmt, ast.LetStmt)
 
 #: `retry N times`: a whole number of tries, at least 1
 RETRIES = PLAIN._replace(what="a number of tries", positive=True, low=1.0, high=1000.0)
@@ -1242,6 +1260,8 @@ def _flow_walk(statements, into_tasks: bool = False):
 def _can_fail(statements, tasks: Mapping[str, ast.TaskStmt], seen: set) -> bool:
     """Whether running ``statements`` can end in a `fail` outcome (a safe stop is not one)."""
     for s in _flow_walk(statements):
+        if isinstance(s, ast.MoveToStmt):
+            return True  # it fails when the pose is not reached in time
         if isinstance(s, ast.MoveStmt) and s.until is not None:
             if any(line.outcome.kind == "fail" for line in s.until.lines):
                 return True

@@ -33,7 +33,7 @@ from ..units import (ANGLE, ANGULAR_VELOCITY, COMPLIANCE_ANGULAR, COMPLIANCE_LIN
 from ..space import PERPENDICULAR
 from . import design, predict, spatial, stability
 from .plan import (PLANAR_DIRECTIONS, SPATIAL_DIRECTIONS, DirectionPlan, FeedforwardPlan, FramePlan, IfStep,
-                   LawPlan, LetStep, MoveStep, MovePlan, RetryStep, RobotPlan, RunStep, TaskPlan, UntilPlan,
+                   LawPlan, LetStep, MoveStep, MovePlan, RetryStep, RobotPlan, RunStep, TargetPlan, TaskPlan, UntilPlan,
                    Warning_, WorldPlan, flow_moves, has_control_flow, is_rotation)
 
 __all__ = ["lower", "compile_warnings", "Lowerer", "HANDLED_BY_PARENT", "HANDLED_BY_EXPR"]
@@ -502,6 +502,42 @@ class Lowerer:
 
     visit_RetryStmt = visit_IfStmt = visit_LetStmt = _top_level_flow
 
+    def visit_MoveToStmt(self, node: ast.MoveToStmt, scope: Optional[_Scope] = None):
+        if scope is None:  # at the top level: task `main`, in order
+            self.top_level.append(node)
+            return None
+        return self._lower_move_to(node, scope)
+
+    def _lower_move_to(self, node: ast.MoveToStmt, scope: _Scope) -> MovePlan:
+        """A `move to`: every direction in velocity mode in a frame at the tool with world axes;
+        the runtime's profile and pose correction drive them (runtime/moveto.py). Two ends of its
+        own follow the `until` lines: on the pose (next), and not on it in time (fail)."""
+        order = SPATIAL_DIRECTIONS if self.space == "spatial" else PLANAR_DIRECTIONS
+        n = sum(1 for d in order if not is_rotation(d))  # translations first: x y [z]
+        values = []
+        for k, value in enumerate(node.target):
+            dims = (LENGTH,) if k < n else (ANGLE, DIMENSIONLESS)
+            resolved = self._resolve(value, scope.values)
+            if not self._uses_lets(resolved):
+                self._expect(value, self._eval(resolved, {}), dims, f"the `{order[k]}` of the pose")
+            values.append(resolved)
+        speed = self._number(node.speed, scope.values, (VELOCITY,), "the speed of `move to`")
+        if not speed > 0:
+            self._error(node.speed, "the speed of `move to` must be positive", fatal=True)
+        frame = FramePlan("move to", origin="tool", orientation="world",
+                          angle=(0.0, 0.0, 0.0) if self.space == "spatial" else 0.0)
+        directions = {d: DirectionPlan(d, "velocity", 0.0, compliance=self._compliance(d),
+                                       line=node.span.line, col=node.span.col) for d in order}
+        move = MovePlan(task=scope.task, line=node.span.line, col=node.span.col, frame=frame,
+                        directions=directions, target=TargetPlan(node.frame, tuple(values), speed))
+        if self.space == "spatial":
+            move.compliance_matrix = self._task_compliance(frame)
+        move.until = self.visit(node.until, scope) if node.until is not None else []
+        line, col = node.span.line, node.span.col
+        move.until += [UntilPlan(line, col, None, None, "next", builtin="on_pose"),
+                       UntilPlan(line, col, None, None, "fail", "`move to` did not reach its pose", builtin="stalled")]
+        return move
+
     # ---- tasks and runs -------------------------------------------------------------------------
 
     def _task_named(self, name: str, node: ast.Node) -> ast.TaskStmt:
@@ -583,6 +619,8 @@ class Lowerer:
     def _step(self, item: ast.Node, scope: _Scope, stack: tuple):
         if isinstance(item, ast.MoveStmt):
             return MoveStep(self._lower_move(item, scope))
+        if isinstance(item, ast.MoveToStmt):
+            return MoveStep(self._lower_move_to(item, scope))
         if isinstance(item, ast.RunStmt):
             task = self._task_named(item.task, item)
             values = self._bind_args(task, item, scope.values)
@@ -638,13 +676,14 @@ class Lowerer:
                           f"has no default for {', '.join(f'`{m}`' for m in missing)}"))
                 continue
             tasks[name] = self._expand(task, values)
-        bare = [m for m in self.top_level if isinstance(m, ast.MoveStmt)]
-        if flow is not None:  # the top level's own moves, in its blocks too (they may use its `let`s)
+        bare = [m for m in self.top_level if isinstance(m, (ast.MoveStmt, ast.MoveToStmt))]
+        if flow is not None or self.only_task is None:
+            # the top level's own moves, in its blocks too (they may use its `let`s)
             main = [m for m in sequence if m.task == MAIN_TASK]
             if main:
                 tasks[MAIN_TASK] = main
         elif bare:
-            tasks[MAIN_TASK] = [self._lower_move(m, main_scope) for m in bare]
+            tasks[MAIN_TASK] = [self.visit(m, main_scope) for m in bare]
         return sequence, tasks, flow
 
     # ---- moves ---------------------------------------------------------------------------------

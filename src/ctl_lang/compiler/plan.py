@@ -18,7 +18,8 @@ from ..syntax.printer import cond_text, expr_text
 
 __all__ = ["LawPlan", "DirectionPlan", "FramePlan", "FeedforwardPlan", "UntilPlan", "MovePlan",
            "RobotPlan", "WorldPlan", "Warning_", "TaskPlan", "PLANAR_DIRECTIONS", "is_rotation",
-           "MoveStep", "RunStep", "RetryStep", "IfStep", "LetStep", "flow_moves", "has_control_flow"]
+           "MoveStep", "RunStep", "RetryStep", "IfStep", "LetStep", "flow_moves", "has_control_flow",
+           "TargetPlan", "BUILTIN_ENDS"]
 
 PLANAR_DIRECTIONS = PLANAR.directions
 SPATIAL_DIRECTIONS = SPATIAL.directions
@@ -161,6 +162,24 @@ class FeedforwardPlan:
         return {"direction": self.direction, "value": expr_text(self.value), "in_world": self.in_world}
 
 
+#: The ends of a `move to` that are not `until` lines: the text a run's summary gives for them.
+BUILTIN_ENDS = {"on_pose": "on the pose", "stalled": "not on the pose in time"}
+
+
+@dataclass
+class TargetPlan:
+    """The pose of a ``move to``: ``frame`` world | tool, one resolved value per component
+    (canonical mm and rad; a `let` stays a name until the run reaches the move), ``speed`` the
+    path speed in mm/s (runtime/moveto.py)."""
+
+    frame: str
+    values: tuple
+    speed: float
+
+    def to_json(self) -> dict:
+        return {"frame": self.frame, "values": [expr_text(v) for v in self.values], "speed": self.speed}
+
+
 @dataclass
 class UntilPlan:
     """One termination line: resolved condition, optional hold time, outcome."""
@@ -171,9 +190,13 @@ class UntilPlan:
     duration: Optional[float]  # s, the `for` part
     outcome: str  # next | done | fail
     message: Optional[str] = None
+    # an end the runtime decides itself (`cond` is None): `on_pose` / `stalled` of a `move to`
+    builtin: Optional[str] = None
 
     @property
     def text(self) -> str:
+        if self.builtin is not None:
+            return BUILTIN_ENDS[self.builtin]
         suffix = f" for {self.duration:g} s" if self.duration else ""
         return cond_text(self.cond, tail=bool(suffix)) + suffix
 
@@ -199,6 +222,7 @@ class MovePlan:
     # spatial moves: the 6x6 compliance in the task frame at the move's start (rows and columns
     # x y z ax ay az; mm/N, rad/(N*mm), 1/N), whose force block decouples the laws (§8)
     compliance_matrix: Optional[list[list[float]]] = None
+    target: Optional[TargetPlan] = None  # a `move to`: its pose (every direction in velocity mode)
 
     def to_json(self) -> dict:
         out = {"line": self.line, "col": self.col, "frame": self.frame.to_json(),
@@ -211,6 +235,8 @@ class MovePlan:
             out["predictions"] = self.predictions
         if self.compliance_matrix is not None:
             out["compliance_matrix"] = [list(row) for row in self.compliance_matrix]
+        if self.target is not None:
+            out["target"] = self.target.to_json()
         return out
 
 

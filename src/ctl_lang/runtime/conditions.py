@@ -126,6 +126,10 @@ def compile_cond(node: ast.Node, S: list, space: Space = PLANAR) -> Thunk:
     raise TypeError(f"not a condition: {type(node).__name__}")
 
 
+def _never() -> bool:
+    return False
+
+
 def _has_timer(node: ast.Node) -> bool:
     return any(isinstance(n, ast.Held) for n in ast.walk(node))
 
@@ -140,9 +144,13 @@ class UntilSet:
 
     __slots__ = ("lines", "check", "S")
 
-    def __init__(self, lines: Sequence, S: list, space: Space = PLANAR) -> None:
+    def __init__(self, lines: Sequence, S: list, space: Space = PLANAR, builtins: dict | None = None) -> None:
+        """``builtins``: the closures of the ends a line names by ``builtin`` instead of a
+        condition (``on_pose`` and ``stalled`` of a `move to`)."""
         self.S = S
-        self.lines = [_line(compile_cond(u.cond, S, space), float(u.duration or 0.0), S) for u in lines]
+        builtins = builtins or {}
+        self.lines = [builtins.get(u.builtin, _never) if getattr(u, "builtin", None) else
+                      _line(compile_cond(u.cond, S, space), float(u.duration or 0.0), S) for u in lines]
         self.check = _chain(self.lines)
 
 

@@ -325,6 +325,9 @@ class _Runner:
         SP = [_nan, _nan, _nan]
         self._laws = {}
         out_x, out_y, out_az = (self._direction(move, d, i, SP) for i, d in enumerate(_DIRS))
+        if getattr(move, "target", None) is not None:  # `move to`: the profile drives every direction
+            (out_x, out_y, out_az), ends = self._target(move, SP)
+            check = C.UntilSet(move.until, S, PLANAR, ends).check
         ff_task, ff_world = _feedforward(move)
         frame = move.frame
         origin_tool = frame.origin != "world"
@@ -507,6 +510,17 @@ class _Runner:
 
     _laws: dict = {}
 
+    def _target(self, move, SP: list):
+        """The direction closures and the two ends of a `move to` (runtime/moveto.py)."""
+        from .moveto import target_laws
+        target = move.target
+        values = tuple(float(compile_expr(v)(0.0, None)) for v in target.values)
+        robot = self.plan.robot
+        lag = 2.0 * robot.zeta / robot.omega  # the position loop's lag behind a ramp
+        outs, on_pose, stalled = target_laws(_Target(target.frame, values, target.speed), self.S, self.SPACE,
+                                             SP, lag, robot.resolution)
+        return outs, {"on_pose": on_pose, "stalled": stalled}
+
     def _direction(self, move, d: str, i: int, SP: list):
         """The closure ``out(tm) -> velocity`` of direction ``d`` (writing its setpoint to SP[i])."""
         plan = move.directions[d]
@@ -603,6 +617,14 @@ def _capped_force(update, setpoint, slot: int, S: list, SP: list, i: int, cap: f
     return capped_varying
 
 
+class _Target(NamedTuple):
+    """A `move to` target with its components as numbers (canonical mm, rad)."""
+
+    frame: str
+    values: tuple
+    speed: float
+
+
 def _supervision_limits(robot) -> dict:
     """The program's limits with the defaults for the kinds it leaves out (plan.DEFAULT_LIMITS)."""
     method = getattr(robot, "supervision_limits", None)
@@ -613,7 +635,7 @@ def _uses(move, quantity: str) -> bool:
     """Whether any `until` line of the move measures ``quantity`` (costly ones are skipped)."""
     from ..syntax import ast
     return any(isinstance(n, ast.Measure) and n.quantity == quantity
-               for u in move.until for n in ast.walk(u.cond))
+               for u in move.until if u.cond is not None for n in ast.walk(u.cond))
 
 
 def _setpoint(plan):

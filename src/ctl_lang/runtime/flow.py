@@ -167,7 +167,8 @@ def _bind_move(move, env: dict):
     """A copy of ``move`` whose setpoints, feedforward, target and `until` lines use the values
     of the `let`s in ``env`` (the plan itself is not changed: a retry runs it again)."""
     exprs = [d.setpoint_expr for d in move.directions.values()] + [f.value for f in move.feedforward]
-    exprs += [u.cond for u in move.until] + list(getattr(move, "target_exprs", None) or ())
+    target = getattr(move, "target", None)
+    exprs += [u.cond for u in move.until] + list(target.values if target is not None else ())
     if not any(_uses_names(e) for e in exprs):
         return move
     directions = {k: replace(d, setpoint_expr=_bind(d.setpoint_expr, env)) if _uses_names(d.setpoint_expr) else d
@@ -175,4 +176,6 @@ def _bind_move(move, env: dict):
     changes = dict(directions=directions,
                    feedforward=[replace(f, value=_bind(f.value, env)) for f in move.feedforward],
                    until=[replace(u, cond=_bind(u.cond, env)) for u in move.until])
+    if target is not None:
+        changes["target"] = replace(target, values=tuple(_bind(v, env) for v in target.values))
     return replace(move, **changes)

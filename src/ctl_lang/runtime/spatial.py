@@ -204,6 +204,9 @@ class SpatialRunner(_Runner):
         laws, outs = {}, []
         for i, d in enumerate(_DIRS):
             outs.append(self._direction6(move, d, i, SP, s_force, s_vel, s_theta, laws))
+        if getattr(move, "target", None) is not None:  # `move to`: the profile drives every direction
+            outs, ends = self._target(move, SP)
+            check = C.UntilSet(move.until, S, space, ends).check
         decouple = self._decoupler(force_idx) if (force_idx and self.decouple) else None
         diag = [dirs[_DIRS[i]].compliance for i in force_idx]  # as designed: the diagonal the frame sees
         caps = [(i, dirs[_DIRS[i]].speed_limit) for i in force_idx

@@ -19,7 +19,7 @@ __all__ = [
     "WorldStmt", "RobotStmt", "PositionLoop", "Compliance", "Setting", "Limit",
     "Tuple", "RobotChoice", "ParamStmt", "FrameStmt", "OriginTool", "OriginWorld", "Orientation", "Constraint",
     "Feedforward", "TaskStmt", "TaskParam", "RunStmt", "CallArg",
-    "MoveStmt", "VelocityDir", "ForceDir", "TrackDir", "Law",
+    "MoveStmt", "MoveToStmt", "VelocityDir", "ForceDir", "TrackDir", "Law",
     "Until", "UntilLine", "Outcome", "RetryStmt", "IfStmt", "LetStmt", "Program",
     "node_classes", "iter_children", "walk",
 ]
@@ -412,6 +412,19 @@ class MoveStmt(Node):
 
 
 @dataclass(frozen=True)
+class MoveToStmt(Node):
+    """``move to world (x, y[, z], angles…) | tool (dx, dy, …) at SPEED [until …]``: a free-space
+    position move (``frame`` world: a pose in world coordinates; tool: relative to the tool's
+    pose when the move starts, in its axes)."""
+
+    frame: str  # world | tool
+    target: tuple[Expr, ...]
+    speed: Expr
+    until: Optional[Until]
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
 class CallArg(Node):
     """An argument of ``run``: ``value`` or ``name = value``."""
 
@@ -481,8 +494,8 @@ class LetStmt(Node):
     span: Span = _span()
 
 
-Statement = Union[WorldStmt, RobotStmt, ParamStmt, FrameStmt, TaskStmt, RunStmt, MoveStmt, RetryStmt,
-                  IfStmt, LetStmt]
+Statement = Union[WorldStmt, RobotStmt, ParamStmt, FrameStmt, TaskStmt, RunStmt, MoveStmt, MoveToStmt,
+                  RetryStmt, IfStmt, LetStmt]
 
 
 @dataclass(frozen=True)

@@ -227,6 +227,27 @@ def _move(s: ast.MoveStmt, level: int) -> list[_Line]:
     return out
 
 
+def _move_to(s: ast.MoveToStmt, level: int) -> list[_Line]:
+    head = f"move to {s.frame} ({', '.join(expr_text(v) for v in s.target)}) at {expr_text(s.speed)}"
+    u = s.until
+    if u is None:
+        return [_Line(level, head, s.span.line)]
+    if not u.block:
+        line = u.lines[0]
+        tail = f"until {_until_line(line)}"
+        if line.outcome.kind != "next":
+            tail += f" => {_outcome(line.outcome)}"
+        return [_Line(level, f"{head} {tail}", s.span.line)]
+    if not u.lines:
+        return [_Line(level, f"{head} until {{}}", s.span.line)]
+    conds = [_until_line(line) for line in u.lines]
+    arrow = max(len(c) for c in conds)
+    return [_Line(level, f"{head} until {{", s.span.line),
+            *(_Line(level + 1, f"{c.ljust(arrow)} => {_outcome(line.outcome)}", line.span.line)
+              for c, line in zip(conds, u.lines)),
+            _Line(level, "}", u.span.end_line)]
+
+
 def _run(s: ast.RunStmt, level: int) -> list[_Line]:
     text = f"run {s.task}"
     if s.args:
@@ -298,7 +319,7 @@ _GROUPED = (ast.ParamStmt, ast.RunStmt, ast.LetStmt)
 
 _PRINTERS = {
     ast.WorldStmt: _world, ast.RobotStmt: _robot, ast.ParamStmt: _param, ast.FrameStmt: _frame,
-    ast.TaskStmt: _task, ast.RunStmt: _run, ast.MoveStmt: _move,
+    ast.TaskStmt: _task, ast.RunStmt: _run, ast.MoveStmt: _move, ast.MoveToStmt: _move_to,
     ast.RetryStmt: _retry, ast.IfStmt: _if, ast.LetStmt: _let,
 }
 

@@ -191,6 +191,7 @@ class _ToAst:
         return _Word(items[0], span)
 
     setting_key = robot_choice_key = limit_kind = subject = track_source = compare_op = measure_kind = _keyword
+    move_to_frame = _keyword
 
     def param_stmt(self, span, items):
         return ast.ParamStmt(str(items[0]), items[1], span)
@@ -278,6 +279,11 @@ class _ToAst:
         until = items[-1] if items[1:] and isinstance(items[-1], ast.Until) else None
         body = tuple(i for i in items[1:] if not isinstance(i, ast.Until))
         return ast.MoveStmt(frame, body, until, span)
+
+    def move_to_stmt(self, span, items):
+        until = items[-1] if isinstance(items[-1], ast.Until) else None
+        values = [i for i in items[1:] if i is not None and not isinstance(i, ast.Until)]
+        return ast.MoveToStmt(str(items[0]), tuple(values[:-1]), values[-1], until, span)
 
     def velocity_dir(self, span, items):
         return ast.VelocityDir(str(items[0]), items[1], span)
@@ -464,7 +470,7 @@ class _TooDeep(Exception):
         self.span = span
 # Rules whose value is the keyword itself (`!rule` in the grammar): they get their tokens.
 _KEYWORD_RULES = frozenset({"setting_key", "robot_choice_key", "limit_kind", "subject", "track_source", "compare_op",
-                            "measure_kind", "global_measure"})
+                            "measure_kind", "global_measure", "move_to_frame"})
 
 
 def _bounds(children) -> ast.Span:

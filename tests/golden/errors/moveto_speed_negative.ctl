@@ -1,0 +1,1 @@
+move to tool (1 mm, 2 mm) at -5 mm/s
