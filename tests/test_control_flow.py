@@ -339,3 +339,53 @@ def test_compile_json_shows_the_target_and_its_ends():
     assert move["target"] == {"frame": "tool", "values": ["0 mm", "-2 mm", "0 rad"], "speed": 20.0}
     assert [u["condition"] for u in move["until"]] == ["on the pose", "not on the pose in time"]
     assert all(d["mode"] == "velocity" for d in move["directions"].values())
+
+
+# ---- the example programs -------------------------------------------------------------------------
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def _program(name: str, **overrides):
+    pytest.importorskip("pymunk")
+    from ctl_lang.backends import PymunkBackend
+    text = (ROOT / "programs" / name).read_text(encoding="utf-8")
+    plan = compile_program(text, str(ROOT / "programs" / name), overrides or None)
+    return plan, execute(plan, PymunkBackend())
+
+
+def test_peg_retry_jams_once_and_goes_in_on_the_second_try():
+    plan, r = _program("peg_retry.ctl")
+    assert r.outcome == "done"
+    first, back, second = r.moves
+    assert (first.outcome, first.message) == ("fail", "jammed") and first.final["y"] < 20.0
+    assert back.fired_text == "on the pose" and abs(back.final["az"]) < 1e-3
+    assert second.outcome == "done" and second.final["y"] > 43.0
+
+
+def test_the_design_example_runs_as_written():
+    text = (ROOT / "programs" / "insert_retry.ctl").read_text(encoding="utf-8")
+    design = (ROOT.parent / "shared" / "DESIGN.md")
+    if design.exists():
+        assert text in design.read_text(encoding="utf-8")
+    plan, r = _program("insert_retry.ctl")
+    assert r.outcome == "done" and r.moves[-1].final["y"] > 40.0  # seated: the `if` is skipped
+
+
+def test_approach_hold_retract_comes_back_to_its_start():
+    plan, r = _program("approach_hold_retract.ctl")
+    assert r.outcome == "done"
+    approach, hold, retract = r.moves
+    assert approach.fired_text == "y force > 1 N" and 19.0 < approach.final["y"] < 21.0
+    assert hold.final["fy"] == pytest.approx(10.0, abs=0.3)
+    assert retract.fired_text == "on the pose"
+    assert abs(retract.final["x"]) < 0.05 and abs(retract.final["y"]) < 0.05
+
+
+def test_probe_branch_takes_the_branch_of_where_contact_was():
+    _, near = _program("probe_branch.ctl")
+    _, far = _program("probe_branch.ctl", gap="15 mm")
+    assert near.outcome == far.outcome == "done"
+    assert near.moves[1].fired_text == "distance > 20 mm"  # slid along the near wall
+    assert far.moves[1].fired_text == "on the pose"  # backed off from the far one
+    assert far.moves[1].final["y"] == pytest.approx(far.moves[0].final["y"] - 5.0, abs=0.1)

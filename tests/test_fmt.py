@@ -133,7 +133,7 @@ def test_trailing_comments_of_consecutive_lines_line_up():
 
 
 # The programs of DESIGN.md are kept exactly as written there (hand-aligned comments).
-AS_IN_DESIGN = {"contour.ctl", "insertion.ctl", "contour3d.ctl", "contour3d_arm.ctl"}
+AS_IN_DESIGN = {"contour.ctl", "insertion.ctl", "contour3d.ctl", "contour3d_arm.ctl", "insert_retry.ctl"}
 
 
 @pytest.mark.parametrize("path", sorted(p for p in (ROOT / "programs").glob("*.ctl") if p.name not in AS_IN_DESIGN),

@@ -15,7 +15,8 @@ PROGRAMS = sorted((ROOT / "programs").glob("*.ctl"))
 
 # contour.ctl and insertion.ctl are the DESIGN.md examples, kept exactly as written there (no
 # header); both end `done`, as their comments say.
-UNHEADED = {"contour.ctl": "done", "insertion.ctl": "done", "contour3d.ctl": "done", "contour3d_arm.ctl": "done"}
+UNHEADED = {"contour.ctl": "done", "insertion.ctl": "done", "contour3d.ctl": "done", "contour3d_arm.ctl": "done",
+            "insert_retry.ctl": "done"}
 PLANAR_FINAL = {"fx", "fy", "mz", "x", "y", "az"}
 SPATIAL_FINAL = {"fx", "fy", "fz", "mx", "my", "mz", "x", "y", "z", "ax", "ay", "az"}
 EXIT = {"done": 0, "fail": 1, "stopped": 3}
