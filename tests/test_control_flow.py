@@ -389,3 +389,23 @@ def test_probe_branch_takes_the_branch_of_where_contact_was():
     assert near.moves[1].fired_text == "distance > 20 mm"  # slid along the near wall
     assert far.moves[1].fired_text == "on the pose"  # backed off from the far one
     assert far.moves[1].final["y"] == pytest.approx(far.moves[0].final["y"] - 5.0, abs=0.1)
+
+
+# ---- the lexer ---------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("text, word, kind", [
+    ("retry 3 times { run push } on fail { }", "retry", "Keyword.Declaration"),
+    ("retry 3 times { run push } on fail { }", "times", "Keyword"),
+    ("retry 3 times { run push } on fail { }", "fail", "Keyword.Constant"),
+    ("if seated < 40 mm { } else { }", "if", "Keyword.Declaration"),
+    ("if seated < 40 mm { } else { }", "else", "Keyword"),
+    ("let seated = y position", "let", "Keyword.Declaration"),
+    ("let seated = y position", "seated", "Name.Variable"),
+    ("move to tool (0 mm, -2 mm, 0 deg) at 20 mm/s", "to", "Keyword"),
+    ("y: force 20 N using PI limit 30 mm/s", "limit", "Keyword"),
+])
+def test_the_lexer_knows_the_new_statements(text, word, kind):
+    from pygments.token import string_to_tokentype
+    from ctl_lang.lexer import CtlLexer
+    got = next(t for t, v in CtlLexer().get_tokens(text) if v == word)
+    assert got == string_to_tokentype(kind)

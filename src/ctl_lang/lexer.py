@@ -23,12 +23,12 @@ from .space import SPATIAL
 __all__ = ["CtlLexer", "STATEMENT_KEYWORDS", "KEYWORDS", "DIRECTIONS", "LAWS", "MEASURES",
            "FUNCTIONS", "OUTCOMES", "UNIT_PATTERN"]
 
-STATEMENT_KEYWORDS = ("world", "robot", "param", "frame", "task", "run", "move")
+STATEMENT_KEYWORDS = ("world", "robot", "param", "frame", "task", "run", "move", "retry", "if", "let")
 KEYWORDS = (
     "compliantly", "in", "until", "using", "track", "on", "for", "and", "or", "not",
     "origin", "at", "orientation", "tracked", "fixed", "to", "tool", "constrain", "feedforward",
     "position_loop", "compliance", "rate", "resolution", "noise", "limit", "torque", "damping", "delay",
-    "arm", "servo", "centre",
+    "arm", "servo", "centre", "times", "else",
 )
 OUTCOMES = ("next", "done", "fail")
 DIRECTIONS = SPATIAL.directions
@@ -63,7 +63,7 @@ class CtlLexer(RegexLexer):
             (r'"[^"\n]*', String.Double),  # unterminated, while typing in the REPL
             # a definition names something: highlight the new name as a definition
             (rf"(task|frame)(\s+)({_NAME})", bygroups(Keyword.Declaration, Whitespace, Name.Function)),
-            (rf"(param)(\s+)({_NAME})", bygroups(Keyword.Declaration, Whitespace, Name.Variable)),
+            (rf"(param|let)(\s+)({_NAME})", bygroups(Keyword.Declaration, Whitespace, Name.Variable)),
             (rf"(run)(\s+)({_NAME})", bygroups(Keyword, Whitespace, Name.Function)),
             (rf"(in)(\s+)(?!world\b)({_NAME})", bygroups(Keyword, Whitespace, Name.Function)),
             (rf"({_NUMBER})([ \t]*)({UNIT_PATTERN})",
