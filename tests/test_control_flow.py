@@ -257,8 +257,10 @@ def test_a_let_in_a_setpoint_is_bound_when_the_move_starts():
     assert r.outcome == "done"
     assert plan.sequence[1].directions["y"].setpoint is None  # not known when compiled
     t, sp, mv = r.trace["t"], r.trace["sp_y"], r.trace["move"]
-    held = [sp[k] for k in range(len(t)) if mv[k] == 1]
-    assert held[0] == pytest.approx(r.moves[0].final["y"], rel=1e-9) and max(held) == min(held)
+    rows = [k for k in range(len(t)) if mv[k] == 1]
+    held = [sp[k] for k in rows]
+    # the let read the robot when it was reached: where the next move's first tick finds it
+    assert held[0] == pytest.approx(r.trace["y"][rows[0]], rel=1e-9) and max(held) == min(held)
 
 
 def test_done_at_the_top_level_ends_the_program():
@@ -409,3 +411,32 @@ def test_the_lexer_knows_the_new_statements(text, word, kind):
     from ctl_lang.lexer import CtlLexer
     got = next(t for t, v in CtlLexer().get_tokens(text) if v == word)
     assert got == string_to_tokentype(kind)
+
+
+# ---- the REPL -----------------------------------------------------------------------------------------
+
+def test_the_repl_runs_the_new_statements_keeps_lets_and_save_replays_them(tmp_path):
+    pytest.importorskip("pymunk")
+    from ctl_lang.backends import PymunkBackend
+    from ctl_lang.repl.session import Session
+    out: list[str] = []
+    s = Session("wall", out=out.append)
+    entries = [
+        FRAME.strip(),
+        "task t { " + _y("10 mm/s", 'y position > 3 mm => done  time > 0.2 s => fail "short"') + "}",
+        "retry 3 times { run t } on fail { move to tool (0 mm, 0 mm) at 10 mm/s }",
+        "let p = y position",
+        "if p > 1 mm { move to tool (0 mm, -1 mm) at 10 mm/s } else { move to tool (0 mm, 1 mm) at 10 mm/s }",
+        "move to world (0 mm, p, 0 deg) at 20 mm/s",
+    ]
+    for text in entries:
+        assert s.submit(text), "\n".join(out)
+    assert any(line.startswith("[4] let p = 3.") for line in out)
+    moves = [m for rec in s.episode() for m in rec.moves]
+    assert moves[-1].final["y"] == pytest.approx(s.lets["p"][0], abs=0.05)  # a later entry read the let
+    saved = tmp_path / "session.ctl"
+    assert s.command(f"save {saved}")
+    plan = compile_program(saved.read_text(), str(saved))
+    replay = execute(plan, PymunkBackend())
+    assert replay.outcome == "done"
+    assert [round(m.final["y"], 2) for m in replay.moves] == [round(m.final["y"], 2) for m in moves]

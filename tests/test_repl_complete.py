@@ -13,7 +13,7 @@ def complete(text):
 
 
 @pytest.mark.parametrize("text, word, expected", [
-    ("", "", ["world", "robot", "param", "frame", "task", "run", "move"]),
+    ("", "", ["world", "robot", "param", "frame", "task", "run", "move", "retry", "if", "let"]),
     ("mo", "mo", ["move"]),
     ("move ", "", ["compliantly"]),
     ("move compliantly ", "", ["in"]),

@@ -101,14 +101,31 @@ def _outcome_text(outcome: str, message: str) -> str:
     return outcome
 
 
+def statement_word(node) -> str:
+    """How the report names an executed statement: ``move``, ``run t``, ``retry``, ``let p``, …"""
+    if isinstance(node, ast.MoveStmt):
+        return "move"
+    if isinstance(node, ast.MoveToStmt):
+        return "move to"
+    if isinstance(node, ast.RunStmt):
+        return f"run {node.task}"
+    if isinstance(node, ast.LetStmt):
+        return f"let {node.name}"
+    return {ast.RetryStmt: "retry", ast.IfStmt: "if"}.get(type(node), type(node).__name__)
+
+
 def execution_text(rec) -> str:
     """The outcome of an executed move or run: what fired, when, final force and pose."""
     entry = rec.entry
-    what = "move" if isinstance(entry.node, ast.MoveStmt) else f"run {entry.node.task}"
+    what = statement_word(entry.node)
     if rec.interrupted and not rec.moves:
         return f"[{entry.number}] {what} → safe stop: interrupted (Ctrl-C), zero velocity commanded"
     moves = rec.moves
     if not moves:
+        lets = getattr(rec.result, "lets", None) or {}
+        if isinstance(entry.node, ast.LetStmt) and entry.node.name in lets:
+            value, unit = lets[entry.node.name]
+            return f"[{entry.number}] {what} = {value:.6g}{' ' + unit if unit else ''}"
         return f"[{entry.number}] {what}: no move ran"
     overall = getattr(rec.result, "outcome", None) or moves[-1].outcome
     message = getattr(rec.result, "message", "") or moves[-1].message
@@ -162,7 +179,8 @@ def execution_json(rec) -> dict:
     if rec.interrupted:
         overall = "stopped"
     return {"input": entry.number,
-            "statement": "move" if isinstance(entry.node, ast.MoveStmt) else "run",
+            "statement": statement_word(entry.node).split(" ")[0] if not isinstance(entry.node, ast.MoveToStmt)
+            else "move to",
             "outcome": overall, "message": str(getattr(rec.result, "message", "") or ""),
             "interrupted": rec.interrupted, "moves": moves}
 

@@ -201,8 +201,11 @@ def session_program(session) -> tuple[str, list[str]]:
         node = rename(rec.entry.node, versions.mapping(references(rec.entry.node), rec.defs))
         entry = (rec.entry, node is not rec.entry.node)
         following = episode[i + 1].entry.node if i + 1 < len(episode) else None
-        if isinstance(node, ast.MoveStmt) and isinstance(following, ast.MoveStmt) \
-                and rec.moves and rec.moves[-1].outcome == "done":
+        # (with `retry`, `if` or `let` in the program a top-level `done` ends the whole program:
+        # so any bare move followed by anything is wrapped; one that reads a `let` cannot be)
+        if isinstance(node, (ast.MoveStmt, ast.MoveToStmt)) and following is not None \
+                and (isinstance(following, ast.MoveStmt) or _flow_program(episode)) \
+                and not _reads_lets(node, episode) and rec.moves and rec.moves[-1].outcome == "done":
             name = f"step_{rec.entry.number}"
             while name in taken:
                 name += "_"
@@ -261,6 +264,17 @@ def _own_comments(node: ast.Node, entry) -> str | None:
     return "".join(ch if a <= i < b or ch == "\n" else " " for i, ch in enumerate(src))
 
 
+def _flow_program(episode) -> bool:
+    """Whether the saved program will have control flow (a top-level `done` then ends it)."""
+    return any(isinstance(n, (ast.RetryStmt, ast.IfStmt, ast.LetStmt)) for rec in episode
+               for n in ast.walk(rec.entry.node))
+
+
+def _reads_lets(node, episode) -> bool:
+    names = {rec.entry.node.name for rec in episode if isinstance(rec.entry.node, ast.LetStmt)}
+    return any(isinstance(n, ast.Name) and n.id in names for n in ast.walk(node))
+
+
 def _notes(session, episode) -> list[str]:
     notes = []
     before = session.episodes_before()
@@ -272,7 +286,8 @@ def _notes(session, episode) -> list[str]:
         if rec.interrupted:
             notes.append(f"[{rec.entry.number}] was stopped by Ctrl-C or --max-time: `ctl run` runs it to its "
                          "until condition" + ("" if last else ", so what follows may differ"))
-        elif not last and any(m.outcome in ("fail", "stopped") for m in rec.moves):
+        elif not last and (getattr(rec.result, "outcome", None) in ("fail", "stopped") if rec.result is not None
+                           else any(m.outcome in ("fail", "stopped") for m in rec.moves)):
             notes.append(f"[{rec.entry.number}] ended in {rec.moves[-1].outcome}: `ctl run` stops there and "
                          "does not replay the executions after it (:undo it to drop it)")
     if session.seed:

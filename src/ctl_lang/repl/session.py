@@ -43,7 +43,7 @@ from .save import identity
 __all__ = ["Session", "Entry", "Record", "def_key", "RESET_KEYS", "COMMANDS"]
 
 RESET_KEYS = (("world",), ("robot",))
-_KIND_ORDER = ("world", "robot", "param", "frame", "task")
+_KIND_ORDER = ("world", "robot", "param", "frame", "task", "let")
 
 
 def def_key(node: ast.Node) -> Optional[tuple]:
@@ -115,6 +115,26 @@ class Combined:
 
 #: Commands whose file argument is written (checked as an output before anything is done).
 _OUTPUT_COMMANDS = ("trace", "plot", "save")
+
+
+class _LetValue(Entry):
+    """A `let` an earlier entry of this episode reached, as the constant it became: written
+    before a new entry (``let p = 43.02 mm``) so that the entry may use it (not in the log)."""
+
+    @property
+    def key(self) -> Optional[tuple]:
+        return ("let", self.node.name)
+
+
+def _let_entries(lets: dict, entry: Entry) -> dict:
+    """``{("let", name): _LetValue}`` for the session's lets, except one ``entry`` gives anew."""
+    out = {}
+    for name, (value, unit) in lets.items():
+        if isinstance(entry.node, ast.LetStmt) and entry.node.name == name:
+            continue
+        text = f"let {name} = {value!r}{' ' + unit if unit else ''}"
+        out[("let", name)] = _LetValue(0, parse(text).statements[0], text, text, "<let>")
+    return out
 
 
 def _statement_end(source: str, end: int, following) -> int:
@@ -233,6 +253,7 @@ class Session:
         self.backend = None
         self.needs_reset = True
         self.carry = None  # the executor's state between moves (frame, force laws); None after a reset
+        self.lets: dict = {}  # the episode's top-level `let`s: name -> (value, unit), from the runs
         self.last: Optional[Record] = None  # the last execution (for :plan, :plot, :trace)
         self.rejected = 0  # entries that were not accepted (for --strict)
         self.quit = False
@@ -343,7 +364,9 @@ class Session:
             combined = build_combined(needed_definitions(candidate, entry, redefined=key in defs,
                                                          order=self._defs_order))
         else:
-            combined = build_combined(needed_definitions(defs, entry, order=self._defs_order), entry)
+            needed = needed_definitions(defs, entry, order=self._defs_order)
+            needed.update(_let_entries(self.lets, entry))  # the episode's lets, as their values
+            combined = build_combined(needed, entry)
         try:
             program = parse(combined.text, "<session>")
             checked, plan = engine.check_and_lower(program, combined.text, "<session>")
@@ -389,6 +412,7 @@ class Session:
         engine.reset_backend(backend, plan, self.seed, self._base_dir())
         self.needs_reset = False
         self.carry = None
+        self.lets = {}  # a new episode: no `let` reached yet
 
     def _definitions_plan(self):
         combined = build_combined(self.defs())
@@ -433,6 +457,7 @@ class Session:
             rec.moves = []
             return
         self.carry = getattr(rec.result, "carry", None)
+        self.lets.update(getattr(rec.result, "lets", None) or {})
         rec.moves = engine.move_records(rec.result)
         cause = getattr(rec.result, "cause", None)
         rec.interrupted = cause in ("interrupted", "time limit")

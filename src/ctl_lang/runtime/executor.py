@@ -115,6 +115,9 @@ class RunResult:
     carry: Carry = field(default_factory=Carry)
     wall_time: float = 0.0  # s of wall clock spent in the tick loop
     sim_time: float = 0.0  # s of backend time covered
+    # the top-level `let`s the run reached: name -> (value, canonical unit or None); the REPL
+    # keeps them for the entries after (runtime/flow.py)
+    lets: dict = field(default_factory=dict)
 
     @property
     def exit_code(self) -> int:
@@ -200,6 +203,7 @@ class _Runner:
         self.moves: list[MoveResult] = []
         self.last = None  # last reading: (t, x, y, az, fx, fy, mz) for `final`
         self.t_first = None
+        self.lets: dict = {}  # the top-level `let`s reached (runtime/flow.py)
 
     # ---- the sequence ------------------------------------------------------------------------
     def run(self) -> RunResult:
@@ -245,7 +249,7 @@ class _Runner:
         last = self.last or self._last_row()
         sim = (last[0] - self.t_first) if last and self.t_first is not None else 0.0
         return RunResult(outcome, message, self.moves, trace, cause, self.carry,
-                         wall_time=time.perf_counter() - wall0, sim_time=sim)
+                         wall_time=time.perf_counter() - wall0, sim_time=sim, lets=dict(self.lets))
 
     def _pack_trace(self) -> None:
         """Write a block of the trace; a file that fails (disk full, gone) is a safe stop."""

@@ -14,8 +14,10 @@ Outcomes, as DESIGN.md §9 gives them:
   level (task ``main``) it ends the program, done.
 * ``if`` decides once, when reached, on the latest reading; ``let`` evaluates its expression
   once, when reached, and is a constant from there on (bound into later moves, conditions and
-  lets by name). The latest reading is the last tick of the last move, in that move's task
-  frame; before any move, one reading of the backend in world axes (time and distance 0).
+  lets by name). The reading is one read of the backend when the statement is reached: the
+  tool's pose, twist and wrench in world axes at the tool (``time``, ``distance`` and
+  ``displacement`` are 0: they count from a move's start). So a program run whole and the same
+  statements entered one by one in the REPL read the same values.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def run_flow(runner, steps) -> tuple[str, str]:
     (``done`` | ``fail``, message). Faults propagate to the runner (safe stop)."""
     walk = _Walk(runner)
     try:
-        walk.steps(steps, {})
+        walk.steps(steps, runner.lets, top=True)
     except _Done:
         pass
     except _Fail as fail:
@@ -61,8 +63,9 @@ class _Walk:
         self.index = {id(m): i for i, m in enumerate(runner.plan.sequence)}
         self.space = runner.SPACE
 
-    def steps(self, steps, env: dict) -> None:
-        env = dict(env)  # a block's `let`s end with it
+    def steps(self, steps, env: dict, top: bool = False) -> None:
+        if not top:
+            env = dict(env)  # a block's `let`s end with it (the top level's are the run's)
         for step in steps:
             self.step(step, env)
 
@@ -109,19 +112,19 @@ class _Walk:
 
     # ---- the latest reading -------------------------------------------------------------------
     def reading(self) -> list:
-        """The slot list with the latest reading (one fresh reading before any move)."""
+        """The slot list with the robot as it is now: one reading of the backend, in world axes
+        (the same whether the program runs whole or entry by entry in the REPL)."""
         runner = self.runner
-        if runner.t_first is None and not runner.moves:
-            state = runner.backend.read()
-            pose, twist, wrench = state[1], state[2], state[3]
-            S = runner.S
-            for i, d in enumerate(self.space.directions):
-                S[self.space.slot(d, "force")] = wrench[i]
-                S[self.space.slot(d, "velocity")] = twist[i]
-                S[self.space.slot(d, "position")] = pose[i]
-                S[self.space.slot(d, "displacement")] = 0.0
-            S[C.SLOT_TIME] = S[C.SLOT_DISTANCE] = 0.0
-        return runner.S
+        state = runner.backend.read()
+        pose, twist, wrench = state[1], state[2], state[3]
+        S = runner.S
+        for i, d in enumerate(self.space.directions):
+            S[self.space.slot(d, "force")] = wrench[i]
+            S[self.space.slot(d, "velocity")] = twist[i]
+            S[self.space.slot(d, "position")] = pose[i]
+            S[self.space.slot(d, "displacement")] = 0.0
+        S[C.SLOT_TIME] = S[C.SLOT_DISTANCE] = 0.0
+        return S
 
     def measure(self, direction, quantity) -> float:
         return self.runner.S[self.space.slot(direction, quantity)]
