@@ -440,3 +440,31 @@ def test_the_repl_runs_the_new_statements_keeps_lets_and_save_replays_them(tmp_p
     replay = execute(plan, PymunkBackend())
     assert replay.outcome == "done"
     assert [round(m.final["y"], 2) for m in replay.moves] == [round(m.final["y"], 2) for m in moves]
+
+
+# ---- the README's reference -----------------------------------------------------------------------
+
+def _reference_rows() -> list[str]:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("### Language reference", 1)[1].split("\n### ", 1)[0]
+    return [line for line in section.splitlines() if line.startswith("| ") and not line.startswith("| construct")]
+
+
+def test_the_readme_reference_has_an_example_of_every_keyword_of_the_grammar():
+    import re
+    from ctl_lang.syntax.parser import grammar_text
+    rows = "\n".join(_reference_rows())
+    examples = " ".join(re.findall(r"`([^`]+)`", rows))
+    words = set(re.findall(r'"([a-z_]+)"', grammar_text()))
+    missing = sorted(w for w in words if not re.search(rf"\b{w}\b", examples))
+    assert missing == []
+    for op in ("<=", ">=", "=>", "*", "/", "+", "%"):
+        assert op in examples
+
+
+def test_the_readme_control_flow_example_parses():
+    import re
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("### Control flow: `retry`, `if`, `let`", 1)[1].split("\n### ", 1)[0]
+    block = re.search(r"```ctl\n(.*?)```", section, re.S).group(1)
+    assert [type(s).__name__ for s in parse(block).statements] == ["RetryStmt", "LetStmt", "IfStmt"]
