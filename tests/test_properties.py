@@ -53,7 +53,8 @@ measure = st.one_of(
 cond_expr = st.recursive(st.one_of(quantity, name, measure), _extend, max_leaves=4)
 compare = st.builds(ast.Compare, st.sampled_from(["<", ">", "<=", ">="]), cond_expr, cond_expr)
 cond = st.recursive(compare, lambda c: st.one_of(
-    st.builds(ast.BoolOp, st.sampled_from(["and", "or"]), c, c), st.builds(ast.Not, c)), max_leaves=4)
+    st.builds(ast.BoolOp, st.sampled_from(["and", "or"]), c, c), st.builds(ast.Not, c),
+    st.builds(ast.Held, c, expr)), max_leaves=4)  # Held: `cond for D` anywhere in a condition
 
 kwarg = st.builds(ast.Kwarg, st.sampled_from(NAMES + ["omega", "zeta", "kp", "ki", "tilt"]), expr)
 kwargs = st.lists(kwarg, max_size=3).map(tuple)
@@ -71,7 +72,7 @@ feedforward = st.builds(ast.Feedforward, st.sampled_from(DIRS), expr, st.boolean
 constraint = st.builds(ast.Constraint, st.sampled_from(["tool", "frame"]))
 move_item = st.one_of(
     st.builds(ast.VelocityDir, st.sampled_from(DIRS), expr),
-    st.builds(ast.ForceDir, st.sampled_from(DIRS), expr, st.one_of(st.none(), law)),
+    st.builds(ast.ForceDir, st.sampled_from(DIRS), expr, st.one_of(st.none(), law), st.one_of(st.none(), expr)),
     st.builds(ast.TrackDir, st.sampled_from(DIRS), st.sampled_from(["velocity", "force"]),
               st.one_of(st.none(), law)),
     feedforward, constraint,
@@ -80,6 +81,21 @@ move = st.builds(ast.MoveStmt, st.sampled_from(["f", "contact", "peg"]),
                  st.lists(move_item, max_size=4).map(tuple), st.one_of(st.none(), until))
 call_arg = st.builds(ast.CallArg, st.one_of(st.none(), st.sampled_from(NAMES)), expr)
 run = st.builds(ast.RunStmt, st.sampled_from(["t", "follow"]), st.lists(call_arg, max_size=3).map(tuple))
+move_to = st.builds(ast.MoveToStmt, st.sampled_from(["world", "tool"]), st.lists(expr, min_size=1, max_size=3).map(tuple),
+                    expr, st.one_of(st.none(), until))
+let = st.builds(ast.LetStmt, st.sampled_from(NAMES), cond_expr)
+
+
+def _blocks(inner):
+    """`retry`/`if` statements holding the statements of ``inner`` (issue 13's control flow)."""
+    body = st.lists(inner, max_size=2).map(tuple)
+    return st.one_of(
+        st.builds(ast.RetryStmt, expr, body, st.one_of(st.none(), body)),
+        st.builds(ast.IfStmt, cond, body, st.one_of(st.none(), body)),
+    )
+
+
+flow = st.recursive(st.one_of(move, run, move_to, let), _blocks, max_leaves=4)
 robot_item = st.one_of(
     st.builds(ast.PositionLoop, st.lists(kwarg, min_size=1, max_size=2).map(tuple)),
     st.builds(lambda v: ast.Compliance(v, ()), expr),
@@ -103,8 +119,8 @@ statement = st.one_of(
     st.builds(ast.TaskStmt, st.sampled_from(["t", "follow"]),
               st.lists(st.builds(ast.TaskParam, st.sampled_from(NAMES), st.one_of(st.none(), expr)),
                        max_size=2).map(tuple),
-              st.lists(st.one_of(move, run), max_size=2).map(tuple)),
-    run, move,
+              st.lists(st.one_of(move, run, flow), max_size=2).map(tuple)),
+    run, move, flow,
 )
 program = st.builds(ast.Program, st.lists(statement, max_size=4).map(tuple))
 

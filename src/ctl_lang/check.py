@@ -375,7 +375,8 @@ class _Checker:
         """Dimensions of task arguments without a default, taken from the `run` calls."""
         runs = [s for s in _flow_walk(statements) if isinstance(s, ast.RunStmt)]
         runs += [b for t in self.tasks.values() for b in _flow_walk(t.body) if isinstance(b, ast.RunStmt)]
-        dims = {name: sym.dim for name, sym in self.params.items()}
+        # a param whose dimension is unknown (an error of its own) gives none here
+        dims = {name: sym.dim for name, sym in self.params.items() if sym.dim is not None}
         for run in runs:
             task = self.tasks.get(run.task)
             if task is None:
