@@ -468,3 +468,25 @@ def test_the_readme_control_flow_example_parses():
     section = text.split("### Control flow: `retry`, `if`, `let`", 1)[1].split("\n### ", 1)[0]
     block = re.search(r"```ctl\n(.*?)```", section, re.S).group(1)
     assert [type(s).__name__ for s in parse(block).statements] == ["RetryStmt", "LetStmt", "IfStmt"]
+
+
+def test_control_flow_in_the_spatial_loop():
+    """retry, let and if over the 6-D tick loop (null backend: the tool follows the twist)."""
+    from ctl_lang.backends.base import BackendOptions
+    from ctl_lang.backends.null import NullBackend
+    still = "x: velocity 0 mm/s  y: velocity 0 mm/s  ax: velocity 0 rad/s  ay: velocity 0 rad/s  az: velocity 0 rad/s"
+    text = (f"world wall3d\n{FRAME}"
+            f"task down {{ move compliantly in f {{ {still}  z: velocity -10 mm/s }} until {{ "
+            f"z position < -3 mm => done  time > 0.2 s => fail \"short\" }} }}\n"
+            "retry 3 times { run down } on fail { move to tool (0 mm, 0 mm, 0 mm) at 10 mm/s }\n"
+            "let depth = z position\n"
+            "if depth < -2 mm { move to world (5 mm, 0 mm, depth + 1 mm) at 10 mm/s }\n")
+    plan = compile_program(text, "t.ctl")
+    r = execute(plan, NullBackend(), options=BackendOptions(robot=plan.robot, world=plan.world,
+                                                             extra={"wrench": (0.0,) * 6}), watchdog=0)
+    assert r.outcome == "done", r.message
+    outcomes = [m.outcome for m in r.moves]
+    assert outcomes[0] == "fail" and outcomes[-2] == "done" and r.moves[-1].fired_text == "on the pose"
+    depth = r.lets["depth"][0]
+    assert depth < -3.0 and r.moves[-1].final["z"] == pytest.approx(depth + 1.0, abs=0.05)
+    assert r.moves[-1].final["x"] == pytest.approx(5.0, abs=0.05)
