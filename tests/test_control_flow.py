@@ -490,3 +490,12 @@ def test_control_flow_in_the_spatial_loop():
     depth = r.lets["depth"][0]
     assert depth < -3.0 and r.moves[-1].final["z"] == pytest.approx(depth + 1.0, abs=0.05)
     assert r.moves[-1].final["x"] == pytest.approx(5.0, abs=0.05)
+
+
+def test_ctl_compile_text_shows_the_flow_and_the_move_to():
+    from ctl_lang.commands.compile import format_plan
+    text = (ROOT / "programs" / "insert_retry.ctl").read_text(encoding="utf-8")
+    shown = format_plan(compile_program(text, "insert_retry.ctl"))
+    assert ("flow: retry 3 times [run push [move 1]] on fail [move 2]; let seated = y position; "
+            "if seated < 40 mm [move 3]") in shown
+    assert "move to tool (0 mm, -2 mm, 0 rad) at 20 mm/s: every direction in velocity mode" in shown

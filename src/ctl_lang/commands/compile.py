@@ -183,6 +183,31 @@ def contour_text(contour: dict) -> str:
     return _contour_line(contour)
 
 
+def flow_text(plan) -> str:
+    """The control flow in one line, moves by their number below: ``retry 3 times [run push
+    [move 1]] on fail [move 2]; let seated = y position; if seated < 40 mm [move 3]``."""
+    from ..compiler.plan import IfStep, LetStep, MoveStep, RetryStep, RunStep
+    number = {id(m): i for i, m in enumerate(plan.sequence, 1)}
+
+    def steps(items) -> str:
+        return "; ".join(step(s) for s in items)
+
+    def step(s) -> str:
+        if isinstance(s, MoveStep):
+            return f"move {number.get(id(s.move), '?')}"
+        if isinstance(s, RunStep):
+            return f"run {s.task} [{steps(s.body)}]"
+        if isinstance(s, RetryStep):
+            return f"retry {s.times} times [{steps(s.body)}]" + (f" on fail [{steps(s.on_fail)}]" if s.on_fail else "")
+        if isinstance(s, IfStep):
+            j = s.to_json({})
+            return f"if {j['condition']} [{steps(s.then)}]" + (f" else [{steps(s.otherwise)}]" if s.otherwise else "")
+        if isinstance(s, LetStep):
+            return f"let {s.name} = {s.to_json({})['value']}"
+        return type(s).__name__
+    return steps(plan.flow)
+
+
 def format_plan(plan) -> str:
     """The plan as a person reads it: a header, then one table per move in execution order."""
     r = plan.robot
@@ -196,12 +221,20 @@ def format_plan(plan) -> str:
         lines.append(f"  arm {r.arm}")
     if limits:
         lines.append(f"  {limits}")
+    if getattr(plan, "flow", None) is not None:
+        lines.append(f"  flow: {flow_text(plan)}")
     shown_matrix = None
     for i, move in enumerate(plan.sequence, 1):
         lines.append("")
         lines.append(f"move {i}: task {move.task}, line {move.line} (frame {move.frame.name}, "
                      f"origin at {move.frame.origin}, orientation {move.frame.orientation})")
-        lines.extend(direction_rows(move))
+        target = getattr(move, "target", None)
+        if target is not None:  # `move to`: the directions follow the speed profile (runtime/moveto.py)
+            values = ", ".join(target.to_json()["values"])
+            lines.append(f"  move to {target.frame} ({values}) at {_g(target.speed)} mm/s: every direction in "
+                         "velocity mode along a smooth speed profile")
+        else:
+            lines.extend(direction_rows(move))
         matrix = getattr(move, "compliance_matrix", None)
         if matrix is not None and _coupled(matrix) and matrix != shown_matrix:
             lines.extend(_matrix_lines(matrix))
