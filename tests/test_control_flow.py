@@ -499,3 +499,14 @@ def test_ctl_compile_text_shows_the_flow_and_the_move_to():
     assert ("flow: retry 3 times [run push [move 1]] on fail [move 2]; let seated = y position; "
             "if seated < 40 mm [move 3]") in shown
     assert "move to tool (0 mm, -2 mm, 0 rad) at 20 mm/s: every direction in velocity mode" in shown
+
+
+@pytest.mark.parametrize("name", ["contour.ctl", "insertion.ctl", "wall_approach.ctl", "press_ramp.ctl",
+                                  "moving_wall_ff.ctl", "identify_step.ctl"])
+def test_programs_without_the_new_statements_run_the_sequence_as_before(name):
+    """No flow: the executor's sequence loop, untouched by issue 13, runs them (their syntax
+    trees and plans are the golden files of tests/test_golden.py and test_golden_plan.py)."""
+    text = (ROOT / "programs" / name).read_text(encoding="utf-8")
+    plan = compile_program(text, str(ROOT / "programs" / name))
+    assert plan.flow is None and "flow" not in plan.to_json()
+    assert all(m.target is None and all(u.builtin is None for u in m.until) for m in plan.sequence)
