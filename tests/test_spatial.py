@@ -230,3 +230,14 @@ def test_a_bad_mjcf_world_file_is_reported_at_the_world_line_by_check(tmp_path, 
     first = out.stderr.splitlines()[0]
     assert first.startswith(f"{path}:1:1: {message}"), out.stderr
     assert "Traceback" not in out.stderr
+
+
+def test_feedforward_in_six_directions_in_frame_and_world_axes():
+    frame = ("origin at tool  orientation fixed to world (0 deg, 0 deg, 90 deg)  "
+             "feedforward x 4 mm/s  feedforward z 3 mm/s in world  feedforward ax 0.1 rad/s in world")
+    _, result = run_null(program({**FREE, "z": "velocity 2 mm/s"}, frame=frame, until="time >= 1 s"))
+    tr = result.trace
+    t = tr["t"][-1]
+    assert tr["y"][-1] == pytest.approx(4.0 * t, rel=1e-6)  # frame x = world y (turned 90° about z)
+    assert tr["z"][-1] == pytest.approx(5.0 * t, rel=1e-6)  # 2 mm/s commanded + 3 mm/s in world
+    assert tr["ax"][-1] == pytest.approx(0.1 * t, rel=1e-6)

@@ -657,17 +657,18 @@ def _representative(plan) -> float:
     return float(plan.setpoint or 0.0)
 
 
-def _feedforward(move):
-    """Per-direction feedforward closures (task frame, world frame); None when there is none."""
+def _feedforward(move, directions: tuple[str, ...] = _DIRS):
+    """Per-direction feedforward closures (task frame, world frame) in the order of
+    ``directions`` (the planar ones by default); None when there is none."""
     if not move.feedforward:
         return None, None
     zero = lambda tm, m: 0.0  # noqa: E731
-    task, world = [zero, zero, zero], [zero, zero, zero]
+    task, world = [zero] * len(directions), [zero] * len(directions)
     has_task = has_world = False
     for ff in move.feedforward:
         f = compile_expr(ff.value)
         target = world if ff.in_world else task
-        k = _DIRS.index(ff.direction)
+        k = directions.index(ff.direction)
         previous = target[k]
         target[k] = f if previous is zero else (lambda tm, m, a=previous, b=f: a(tm, m) + b(tm, m))
         has_world |= ff.in_world

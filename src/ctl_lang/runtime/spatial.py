@@ -44,7 +44,7 @@ from ..compiler.spatial import angles_xyz, rotation_xyz, task_compliance
 from ..errors import CtlRuntimeError, Diagnostic
 from ..space import PERPENDICULAR, SPATIAL
 from . import conditions as C
-from .executor import MoveResult, _Runner, _describe, _representative, _setpoint, _uses
+from .executor import MoveResult, _feedforward, _Runner, _describe, _representative, _setpoint, _uses
 from .laws import make_force_law, make_track_law
 from .supervise import BackendHang, Fault
 from .tracking import make_estimator
@@ -211,7 +211,7 @@ class SpatialRunner(_Runner):
         diag = [dirs[_DIRS[i]].compliance for i in force_idx]  # as designed: the diagonal the frame sees
         caps = [(i, dirs[_DIRS[i]].speed_limit) for i in force_idx
                 if getattr(dirs[_DIRS[i]], "speed_limit", None) is not None]
-        ff_task, ff_world = _feedforward6(move)
+        ff_task, ff_world = _feedforward(move, _DIRS)
         frame = move.frame
         origin_tool = frame.origin != "world"
         o0 = tuple(frame.origin_point or (0.0, 0.0, 0.0))[:3] if not origin_tool else (0.0, 0.0, 0.0)
@@ -532,22 +532,3 @@ def _explain6(lim, wrench, twist) -> Fault:
         return Fault("torque limit", f"torque limit exceeded: |M| = {m:.1f} N*mm > {lim.torque:g} N*mm")
     v = math.sqrt(twist[0] ** 2 + twist[1] ** 2 + twist[2] ** 2)
     return Fault("velocity limit", f"velocity limit exceeded: |v| = {v:.1f} mm/s > {lim.velocity:g} mm/s")
-
-
-def _feedforward6(move):
-    """Per-direction feedforward closures in six directions (frame axes, world axes)."""
-    if not move.feedforward:
-        return None, None
-    from ..expr import compile_expr
-    zero = lambda tm, m: 0.0  # noqa: E731
-    task, world = [zero] * 6, [zero] * 6
-    has_task = has_world = False
-    for ff in move.feedforward:
-        f = compile_expr(ff.value)
-        target = world if ff.in_world else task
-        k = _DIRS.index(ff.direction)
-        previous = target[k]
-        target[k] = f if previous is zero else (lambda tm, m, a=previous, b=f: a(tm, m) + b(tm, m))
-        has_world |= ff.in_world
-        has_task |= not ff.in_world
-    return (task if has_task else None), (world if has_world else None)
