@@ -399,8 +399,8 @@ class _Checker:
         (setpoints, feedforward, `move to` targets); elsewhere a `let` is an error."""
         if not self._allowed(expr, ramp=ramp, percent=want.percent, measure=False, place=place):
             return None
-        if not runtime and not self._no_lets(expr, scope, place):
-            return None
+        if not runtime and self.let_lines and not self._no_lets(expr, scope, place):
+            return None  # (a program without `let` skips the walk)
         dim = self.dim_of(expr, scope)
         if dim is None:
             return None
@@ -876,7 +876,7 @@ class _Checker:
             if not self._allowed(arg.value, ramp=False, percent=True, measure=False,
                                  place=f"argument `{param.name}`"):
                 continue
-            if not self._no_lets(arg.value, scope, f"argument `{param.name}`"):
+            if self.let_lines and not self._no_lets(arg.value, scope, f"argument `{param.name}`"):
                 continue
             dim = self.dim_of(arg.value, scope)
             if dim is None:
