@@ -363,6 +363,9 @@ def test_peg_retry_jams_once_and_goes_in_on_the_second_try():
     assert (first.outcome, first.message) == ("fail", "jammed") and first.final["y"] < 20.0
     assert back.fired_text == "on the pose" and abs(back.final["az"]) < 1e-3
     assert second.outcome == "done" and second.final["y"] > 43.0
+    # numbered as they ran: the second try has a trace block of its own, mapped to its plan
+    assert sorted(set(r.trace["move"].astype(int))) == [0, 1, 2] and [m.index for m in r.moves] == [0, 1, 2]
+    assert r.executed[0] is r.executed[2] is plan.sequence[0] and r.executed[1].target is not None
 
 
 def test_the_design_example_runs_as_written():

@@ -118,6 +118,9 @@ class RunResult:
     # the top-level `let`s the run reached: name -> (value, canonical unit or None); the REPL
     # keeps them for the entries after (runtime/flow.py)
     lets: dict = field(default_factory=dict)
+    # a program with control flow: the moves as they ran (a retried move once per try), the
+    # trace's `move` column and MoveResult.index count these; None: `plan.sequence` is that list
+    executed: Optional[list] = None
 
     @property
     def exit_code(self) -> int:
@@ -204,6 +207,7 @@ class _Runner:
         self.last = None  # last reading: (t, x, y, az, fx, fy, mz) for `final`
         self.t_first = None
         self.lets: dict = {}  # the top-level `let`s reached (runtime/flow.py)
+        self.executed: Optional[list] = None  # with a flow: the MovePlans in the order they ran
 
     # ---- the sequence ------------------------------------------------------------------------
     def run(self) -> RunResult:
@@ -249,7 +253,8 @@ class _Runner:
         last = self.last or self._last_row()
         sim = (last[0] - self.t_first) if last and self.t_first is not None else 0.0
         return RunResult(outcome, message, self.moves, trace, cause, self.carry,
-                         wall_time=time.perf_counter() - wall0, sim_time=sim, lets=dict(self.lets))
+                         wall_time=time.perf_counter() - wall0, sim_time=sim, lets=dict(self.lets),
+                         executed=self.executed)
 
     def _pack_trace(self) -> None:
         """Write a block of the trace; a file that fails (disk full, gone) is a safe stop."""

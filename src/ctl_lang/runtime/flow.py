@@ -48,6 +48,7 @@ def run_flow(runner, steps) -> tuple[str, str]:
     """Run ``steps`` with ``runner`` (executor._Runner or its spatial subclass); returns
     (``done`` | ``fail``, message). Faults propagate to the runner (safe stop)."""
     walk = _Walk(runner)
+    runner.executed = []
     try:
         walk.steps(steps, runner.lets, top=True)
     except _Done:
@@ -60,7 +61,6 @@ def run_flow(runner, steps) -> tuple[str, str]:
 class _Walk:
     def __init__(self, runner):
         self.runner = runner
-        self.index = {id(m): i for i, m in enumerate(runner.plan.sequence)}
         self.space = runner.SPACE
 
     def steps(self, steps, env: dict, top: bool = False) -> None:
@@ -103,7 +103,10 @@ class _Walk:
     def move(self, move, env: dict) -> None:
         runner = self.runner
         bound = _bind_move(move, env) if env else move
-        result = runner._run_move(self.index[id(move)], bound)
+        # numbered in the order they run: a retried move has a trace block (and a plot column)
+        # per try; RunResult.executed maps the number back to its plan
+        runner.executed.append(bound)
+        result = runner._run_move(len(runner.moves), bound)
         runner.moves.append(result)
         if result.outcome == "fail":
             raise _Fail(result.message or f"move at line {result.line} failed")

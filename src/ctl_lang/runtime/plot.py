@@ -82,6 +82,10 @@ class _Column:
 def plot_run(result, path: str, plan=None, *, backend=None, base_dir: Optional[str] = None,
              title: Optional[str] = None) -> str:
     """Write a PNG of ``result`` (a RunResult) to ``path``; returns the path."""
+    executed = getattr(result, "executed", None)
+    if executed and plan is not None:  # control flow: the trace numbers the moves as they ran
+        from dataclasses import replace
+        plan = replace(plan, sequence=list(executed))
     if getattr(result.trace, "spatial", False):  # six directions: plot3d.py draws those
         from .plot3d import plot_spatial_run
         return plot_spatial_run(result, path, plan, backend=backend, title=title)
