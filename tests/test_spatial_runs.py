@@ -175,3 +175,23 @@ def test_the_decoupling_removes_the_wrists_coupling_from_a_force_step(tmp_path):
                                for c in ("fx", "fz")}
     assert max(deviation[True].values()) < 0.05  # measured 0.4 %
     assert deviation[False]["fz"] > 0.05 and deviation[False]["fz"] > 5 * deviation[True]["fz"]  # 7.2 %
+
+
+def test_the_repl_runs_a_spatial_world_and_reports_six_directions():
+    import subprocess
+    import sys
+    entries = ("frame t { origin at tool  orientation fixed to tool }\n"
+               "move compliantly in t { x: velocity 0 mm/s y: velocity 0 mm/s z: force 5 N "
+               "ax: force 0 N*mm ay: force 0 N*mm az: velocity 0 rad/s } until z force > 4.5 N for 0.2 s\n"
+               ":state\n"
+               "world wall\n"
+               "move compliantly in t { x: velocity 0 mm/s y: force 5 N az: velocity 0 rad/s } "
+               "until y force > 4.5 N for 0.2 s\n")
+    out = subprocess.run([sys.executable, "-m", "ctl_lang", "repl", "--world", "wall3d"], input=entries,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    text = out.stdout
+    assert "fz     4." in text and "z     10.0" in text  # the spatial move pressed the table from 10 mm
+    assert "wrench       fx 0.00 N, fy 0.00 N, fz 4." in text  # :state in six directions
+    assert "world wall: the world is in its start state" in text  # the planar world again (pymunk)
+    assert "fy     4." in text and "Traceback" not in out.stderr

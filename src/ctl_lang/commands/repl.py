@@ -23,7 +23,8 @@ def register(subparsers) -> None:
     p.add_argument("--world", metavar="NAME",
                    help="the world to start in (default: wall; a `world` statement changes it)")
     p.add_argument("--seed", type=seed_value, default=0, help="seed of the sensor noise, 0 to 2**32-1 (default 0)")
-    p.add_argument("--backend", default="pymunk", metavar="NAME", help="robot backend (default pymunk)")
+    p.add_argument("--backend", default=None, metavar="NAME",
+                   help="robot backend (default: pymunk for a planar world, mujoco for a spatial one)")
     p.add_argument("--max-time", type=seconds_value, metavar="S",
                    help="safe stop when one entry runs beyond S seconds of simulated time (useful "
                         "in scripts, where no Ctrl-C can stop a move that never ends)")

@@ -25,7 +25,7 @@ __all__ = ["Session", "main"]
 
 
 def main(file: str | None = None, *, world: str | None = None, seed: int = 0,
-         backend: str = "pymunk", json_lines: bool = False, strict: bool = False,
+         backend: str | None = None, json_lines: bool = False, strict: bool = False,
          echo: bool = False, max_time: float | None = None, interactive: bool | None = None, stdin=None, stdout=None,
          stderr=None) -> int:
     """Run a REPL session; the exit code (0 at the end of input, 2 with ``strict`` on an error,

@@ -32,19 +32,33 @@ def _f(value: float, digits: int = 2) -> str:
 
 
 def pose_text(pose) -> str:
-    """``x 0.00 mm, y 12.30 mm, az 0.00°`` for a Pose (or any object with x, y, az)."""
+    """``x 0.00 mm, y 12.30 mm, az 0.00°`` for a Pose (or any object with x, y, az); a spatial
+    pose (with z, ax, ay) in six values."""
+    if hasattr(pose, "z"):
+        return (f"x {_f(pose.x)} mm, y {_f(pose.y)} mm, z {_f(pose.z)} mm, ax {_f(math.degrees(pose.ax))}°, "
+                f"ay {_f(math.degrees(pose.ay))}°, az {_f(math.degrees(pose.az))}°")
     return f"x {_f(pose.x)} mm, y {_f(pose.y)} mm, az {_f(math.degrees(pose.az))}°"
 
 
 def _force_line(final: dict) -> str:
+    if "fz" in final:  # a spatial move
+        return (f"force  fx {_num(final.get('fx'))} N    fy {_num(final.get('fy'))} N    fz {_num(final.get('fz'))} N"
+                f"    mx {_num(final.get('mx'))}    my {_num(final.get('my'))}    mz {_num(final.get('mz'))} N*mm")
     return (f"force  fx {_num(final.get('fx'))} N    fy {_num(final.get('fy'))} N    "
             f"mz {_num(final.get('mz'))} N*mm")
 
 
+def _deg(value):
+    return math.degrees(value) if value is not None else None
+
+
 def _pose_line(final: dict) -> str:
-    az = final.get("az")
+    if "z" in final:  # a spatial move
+        return (f"pose   x  {_num(final.get('x'))} mm   y  {_num(final.get('y'))} mm   z  {_num(final.get('z'))} mm   "
+                f"ax {_num(_deg(final.get('ax')))}   ay {_num(_deg(final.get('ay')))}   "
+                f"az {_num(_deg(final.get('az')))} deg")
     return (f"pose   x  {_num(final.get('x'))} mm   y  {_num(final.get('y'))} mm   "
-            f"az {_num(math.degrees(az) if az is not None else None)} deg")
+            f"az {_num(_deg(final.get('az')))} deg")
 
 
 def _where(combined, line: int) -> tuple[str, int]:
@@ -228,12 +242,19 @@ def state_text(session, state) -> str:
         p, tw, w = state.pose, state.twist, state.wrench
         lines.append(f"  tool pose    {pose_text(p)}")
         final = _last_final(session)
+        spatial = hasattr(p, "z")
         if final is not None and abs(final[0] - state.t) > 1e-9:
             t_end, f = final
-            lines.append(f"               (at the end of the last move, t = {t_end:.2f} s: x {_f(f['x'])} mm, "
-                         f"y {_f(f['y'])} mm, az {_f(math.degrees(f['az']))}°)")
-        lines.append(f"  tool twist   vx {_f(tw.vx)} mm/s, vy {_f(tw.vy)} mm/s, wz {_f(tw.wz, 4)} rad/s")
-        lines.append(f"  wrench       fx {_f(w.fx)} N, fy {_f(w.fy)} N, mz {_f(w.mz)} N*mm  (world axes)")
+            lines.append(f"               (at the end of the last move, t = {t_end:.2f} s: "
+                         f"{pose_text(_Final(f) if spatial else _Final(f, planar=True))})")
+        if spatial:
+            lines.append(f"  tool twist   vx {_f(tw.vx)} mm/s, vy {_f(tw.vy)} mm/s, vz {_f(tw.vz)} mm/s, "
+                         f"wx {_f(tw.wx, 4)}, wy {_f(tw.wy, 4)}, wz {_f(tw.wz, 4)} rad/s")
+            lines.append(f"  wrench       fx {_f(w.fx)} N, fy {_f(w.fy)} N, fz {_f(w.fz)} N, mx {_f(w.mx)}, "
+                         f"my {_f(w.my)}, mz {_f(w.mz)} N*mm  (world axes)")
+        else:
+            lines.append(f"  tool twist   vx {_f(tw.vx)} mm/s, vy {_f(tw.vy)} mm/s, wz {_f(tw.wz, 4)} rad/s")
+            lines.append(f"  wrench       fx {_f(w.fx)} N, fy {_f(w.fy)} N, mz {_f(w.mz)} N*mm  (world axes)")
     else:
         lines.append("  (no world built yet)")
     episode = session.episode()
@@ -246,6 +267,15 @@ def state_text(session, state) -> str:
         if names:
             lines.append(f"  {kind + 's':<12} {', '.join(names)}")
     return "\n".join(lines)
+
+
+class _Final:
+    """A move's final values read as a pose (for :func:`pose_text`)."""
+
+    def __init__(self, final: dict, planar: bool = False):
+        keys = ("x", "y", "az") if planar else ("x", "y", "z", "ax", "ay", "az")
+        for k in keys:
+            setattr(self, k, final[k])
 
 
 def _last_final(session):

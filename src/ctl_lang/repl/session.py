@@ -242,7 +242,7 @@ class Session:
     def __init__(self, world: str = "wall", *, out: Callable[[str], None] = print,
                  err: Callable[[str], None] | None = None,
                  json_out: Callable[[dict], None] | None = None,
-                 seed: int = 0, backend: str = "pymunk", max_time: float | None = None):
+                 seed: int = 0, backend: str | None = None, max_time: float | None = None):
         self.out = out
         self.err = err or out
         self.json_out = json_out
@@ -396,10 +396,26 @@ class Session:
 
     # ---- execution ------------------------------------------------------------------------
 
-    def _ensure_backend(self):
-        if self.backend is None:
-            self.backend = engine.new_backend(self.backend_name)
+    def _ensure_backend(self, plan=None):
+        """The session's backend: the one asked for, or the built-in simulator of the world's
+        space (pymunk for a planar world, mujoco for a spatial one), replaced when a `world`
+        statement changes the space."""
+        want = self.backend_name
+        if want is None:
+            space = getattr(getattr(plan, "world", None), "space", None) if plan is not None else None
+            want = self._backend_used if space is None and self.backend is not None else (
+                "mujoco" if space == "spatial" else "pymunk")
+        if self.backend is None or want != self._backend_used:
+            if self.backend is not None:
+                try:
+                    self.backend.close()
+                except Exception:
+                    pass
+            self.backend = engine.new_backend(want)
+            self._backend_used = want
         return self.backend
+
+    _backend_used: Optional[str] = None
 
     def _base_dir(self) -> str:
         world = self.defs()[("world",)]
@@ -408,7 +424,7 @@ class Session:
         return os.getcwd()
 
     def _reset_world(self, plan) -> None:
-        backend = self._ensure_backend()
+        backend = self._ensure_backend(plan)
         engine.reset_backend(backend, plan, self.seed, self._base_dir())
         self.needs_reset = False
         self.carry = None
@@ -724,8 +740,8 @@ class Session:
 def _safe_stop(backend) -> None:
     """Command zero velocity (what the executor does on a safe stop)."""
     try:
-        from ..backends.base import Twist
-        backend.command(Twist())
+        from ..backends.base import Twist, Twist6
+        backend.command(Twist6() if getattr(backend, "space", "planar") == "spatial" else Twist())
         backend.step()
     except Exception:
         pass
