@@ -536,16 +536,7 @@ class _Runner:
         S, T = self.S, self.period
         setpoint = _setpoint(plan)
         if plan.mode == "velocity":
-            if isinstance(setpoint, float):
-                SP[i] = setpoint
-                v = setpoint
-                return lambda tm: v
-            f = setpoint
-
-            def velocity(tm):
-                SP[i] = value = f(tm, None)
-                return value
-            return velocity
+            return _velocity_out(setpoint, SP, i)
         if plan.mode == "force":
             law = make_force_law(plan.law, plan.compliance, T)
             slot = C.SLOT_FORCE[d]
@@ -570,14 +561,7 @@ class _Runner:
                         law.F_prev = F
                         return v
                     return pi
-                return lambda tm: update(fd - S[slot], S[slot])
-            f = setpoint
-
-            def force(tm):
-                SP[i] = fd = f(tm, None)
-                F = S[slot]
-                return update(fd - F, F)
-            return force
+            return _force_out(update, setpoint, slot, S, SP, i)
         if plan.mode == "track":
             if d != "az":
                 raise CtlRuntimeError(Diagnostic(
@@ -597,6 +581,33 @@ class _Runner:
             return track
         raise CtlRuntimeError(Diagnostic(f"unknown mode {plan.mode!r} for `{d}`", move.line,
                                          move.col, self.plan.source))
+
+
+def _velocity_out(setpoint, SP: list, i: int):
+    """``out(tm)`` of a velocity direction: its setpoint (constant or varying), noted in SP[i]."""
+    if isinstance(setpoint, float):
+        SP[i] = setpoint
+        return lambda tm, v=setpoint: v
+    f = setpoint
+
+    def velocity(tm):
+        SP[i] = value = f(tm, None)
+        return value
+    return velocity
+
+
+def _force_out(update, setpoint, slot: int, S: list, SP: list, i: int):
+    """``out(tm)`` of a force direction: its law ``update(e, F)`` on ``F_d − F`` read from S[slot]."""
+    if isinstance(setpoint, float):
+        SP[i] = fd = setpoint
+        return lambda tm: update(fd - S[slot], S[slot])
+    f = setpoint
+
+    def force(tm):
+        SP[i] = fd = f(tm, None)
+        F = S[slot]
+        return update(fd - F, F)
+    return force
 
 
 def _capped_force(update, setpoint, slot: int, S: list, SP: list, i: int, cap: float):

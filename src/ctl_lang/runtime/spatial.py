@@ -44,7 +44,8 @@ from ..compiler.spatial import angles_xyz, rotation_xyz, task_compliance
 from ..errors import CtlRuntimeError, Diagnostic
 from ..space import PERPENDICULAR, SPATIAL
 from . import conditions as C
-from .executor import MoveResult, _feedforward, _Runner, _describe, _representative, _setpoint, _uses
+from .executor import (MoveResult, _feedforward, _force_out, _Runner, _describe, _representative, _setpoint,
+                       _uses, _velocity_out)
 from .laws import make_force_law, make_track_law
 from .supervise import BackendHang, Fault
 from .tracking import make_estimator
@@ -478,31 +479,13 @@ class SpatialRunner(_Runner):
         S, T = self.S, self.period
         setpoint = _setpoint(plan)
         if plan.mode == "velocity":
-            if isinstance(setpoint, float):
-                SP[i] = setpoint
-                return lambda tm, v=setpoint: v
-            f = setpoint
-
-            def velocity(tm):
-                SP[i] = value = f(tm, None)
-                return value
-            return velocity
+            return _velocity_out(setpoint, SP, i)
         if plan.mode == "force":
             law = make_force_law(plan.law, 1.0, T)  # unit compliance: the decoupling applies C
             slot = s_force + i
             law.carry_from(self.carry.laws.get(d), 0.0, S[slot])
             self._laws[d] = law
-            update = law.update
-            if isinstance(setpoint, float):
-                SP[i] = fd = setpoint
-                return lambda tm: update(fd - S[slot], S[slot])
-            f = setpoint
-
-            def force(tm):
-                SP[i] = fd = f(tm, None)
-                F = S[slot]
-                return update(fd - F, F)
-            return force
+            return _force_out(law.update, setpoint, slot, S, SP, i)
         if plan.mode == "track":
             a, b = PERPENDICULAR[d]
             modes = {"x": move.directions[a].mode, "y": move.directions[b].mode}
