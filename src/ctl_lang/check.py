@@ -451,6 +451,8 @@ class _Checker:
         return expr_text(node)
 
     def _allowed(self, expr: ast.Node, *, ramp: bool, percent: bool, measure: bool, place: str) -> bool:
+        if type(expr) is ast.Quantity and expr.unit != "%":  # the common case: a number with its unit
+            return True
         ok = True
         for node in ast.walk(expr):
             if isinstance(node, ast.Measure) and not measure:
@@ -471,7 +473,7 @@ class _Checker:
     def dim_of(self, expr: ast.Node, scope: dict[str, _Sym], measure=None) -> Optional[Dim]:
         """The dimension of ``expr`` (None when unknown or wrong; errors are reported)."""
         dims: dict[str, Dim] = {}
-        for node in ast.walk(expr):
+        for node in (() if type(expr) is ast.Quantity else ast.walk(expr)):  # a literal names nothing
             if isinstance(node, ast.Name):
                 sym = scope.get(node.id)
                 if sym is None:
@@ -1342,6 +1344,8 @@ def _constant_value(expr: ast.Node, scope) -> Optional[Value]:
 
     Raises :class:`DimensionError` for a constant that cannot be evaluated (division by zero).
     """
+    if type(expr) is ast.Quantity:  # the common case: a literal, nothing to look up
+        return evaluate(expr, {})
     if not is_constant(expr):
         return None
     values = {}
