@@ -162,7 +162,8 @@ def load_step(path: str, direction: Optional[str] = None, *, time: str = "t",
     if np.any(np.diff(t) <= 0):
         raise IdentifyError(f"{path}: the time column `{time}` is not strictly increasing")
     shift = float(np.median(np.diff(t))) if ctl_trace else 0.0
-    unit = "rad" if direction in ("ax", "ay", "az") else "mm"
+    from .space import Space
+    unit = "rad" if Space.is_rotation(direction) else "mm"
     return StepData(t, u, y, direction, unit, shift, path)
 
 

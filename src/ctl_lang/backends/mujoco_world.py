@@ -88,6 +88,7 @@ import mujoco
 import numpy as np
 from scipy.linalg import expm
 
+from ..space import SPATIAL
 from .base import BackendError, BackendFault, BackendOptions, IDENTITY, Pose6, State6, Twist6, Wrench6
 from .mujoco_scenes import CONTACT_CLASS, Scene, build_scene
 
@@ -135,8 +136,8 @@ FRICTIONLESS_DMAX = 0.95
 FRICTION_DMAX = 0.9
 # a plan without `damping` gets tau = 2·0.7/tool_frequency: 0.7 of critical for the stiffest axis
 DEFAULT_DAMPING = 0.7
-_TRANSLATIONS = ("x", "y", "z")
-_ROTATIONS = ("ax", "ay", "az")
+_TRANSLATIONS = SPATIAL.translations
+_ROTATIONS = SPATIAL.rotations
 _DEFAULT_COMPLIANCE = {"x": 0.32, "y": 0.32, "z": 0.32, "ax": 1e-4, "ay": 1e-4, "az": 1e-4}
 
 

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 from typing import Callable, Optional
 
-from ..syntax.printer import expr_text
 from .. import units as U
 from ..expr import DimensionError, Value, infer
+from ..space import SPATIAL
 from ..syntax import ast
+from ..syntax.printer import expr_text
 from ..units import Dim, describe
 from .rules import (ANGLE, FORCE, LENGTH, ROBOT, ROBOT_CHOICES, ROTATIONS, TORQUE, WORLDS, Want,
                     _Sym, _constant_value, _is_percent, _quiet_value, _signed, _suggest, _within,
@@ -358,7 +359,7 @@ class _Dimensions:
                            "fixed-axis rotations about world x, then y, then z, e.g. `(0 deg, 0 deg, 90 deg)`",
                            code="argument")
             else:
-                for axis, item in zip(("ax", "ay", "az"), node.angle.items):
+                for axis, item in zip(SPATIAL.rotations, node.angle.items):
                     self.expect(item, ANGLE, scope, f"the orientation angle {axis}")
         elif node.angle is not None:
             self.expect(node.angle, ANGLE, scope, "the orientation angle")

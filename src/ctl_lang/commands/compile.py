@@ -142,7 +142,8 @@ def _coupled(matrix) -> bool:
 
 def _matrix_lines(matrix) -> list[str]:
     """The task-frame compliance as a table (mm/N, rad/(N*mm), and 1/N between them)."""
-    names = ("x", "y", "z", "ax", "ay", "az")
+    from ..space import SPATIAL
+    names = SPATIAL.directions
     out = ["  compliance in the task frame at the move's start (rows: deflection; columns: force, "
            "moment; mm/N, 1/N, rad/(N*mm)); the force block decouples the laws:"]
     out.append("      " + "".join(f"{n:>11}" for n in names))

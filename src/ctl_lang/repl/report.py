@@ -8,6 +8,7 @@ import math
 import re
 from typing import Optional
 
+from ..space import PLANAR, SPATIAL
 from ..syntax import ast
 
 __all__ = ["execution_text", "execution_json", "fired_until", "definition_text", "pose_text",
@@ -273,7 +274,7 @@ class _Final:
     """A move's final values read as a pose (for :func:`pose_text`)."""
 
     def __init__(self, final: dict, planar: bool = False):
-        keys = ("x", "y", "az") if planar else ("x", "y", "z", "ax", "ay", "az")
+        keys = (PLANAR if planar else SPATIAL).directions
         for k in keys:
             setattr(self, k, final[k])
 
@@ -286,7 +287,7 @@ def _last_final(session):
     if not moves or not session.episode():
         return None
     m = moves[-1]
-    if any(m.final.get(k) is None for k in ("x", "y", "az")):
+    if any(m.final.get(k) is None for k in PLANAR.directions):
         return None
     return m.t_end, m.final
 

@@ -142,7 +142,8 @@ def run_terminal(session: Session) -> int:
     def names(kind: str):
         if kind == "direction":  # the directions of the session's world, for completion
             space = getattr(getattr(session, "backend", None), "space", "planar")
-            return ("x", "y", "az") if space == "planar" else ("x", "y", "z", "ax", "ay", "az")
+            from ..space import space_of
+            return space_of(space).directions
         return [k[1] for k in session.defs() if k[0] == kind]
 
     completer = CtlCompleter(names, engine.world_names, [c.name for c in COMMANDS])

@@ -38,12 +38,14 @@ import math
 import re
 from typing import Iterable, Optional
 
+from ..space import SPATIAL
+
 __all__ = ["write_mcap", "channel_groups", "read_mcap_columns"]
 
 # The direction names of the planar and spatial spaces: pose columns are named by them.
-_POSE = ("x", "y", "z", "ax", "ay", "az")
-_WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
-_TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
+_POSE = SPATIAL.directions
+_WRENCH = tuple(SPATIAL.wrench_column(d) for d in SPATIAL.directions)
+_TWIST = tuple(SPATIAL.twist_column(d) for d in SPATIAL.directions)
 
 # (topic, rule): the first rule a column matches places it. Order matters: `mvx` must reach the
 # measured twist before anything else claims it.

@@ -24,6 +24,8 @@ from typing import Optional
 
 import numpy as np
 
+from ..space import SPATIAL
+
 __all__ = ["plot_spatial_run"]
 
 _COLOURS = {"x": "#1f77b4", "y": "#d62728", "z": "#2ca02c"}
@@ -53,19 +55,21 @@ def plot_spatial_run(result, path: str, plan=None, *, backend=None, title: Optio
             geometry = {}
     _draw_view(top, tr, "x", "y", geometry.get("top"), result, "from above")
     _draw_view(side, tr, "x", "z", geometry.get("side"), result, "from the side")
-    _draw_components(forces, tr, t, ("fx", "fy", "fz"), ("x", "y", "z"), "force in the task frame, N", plan)
-    _draw_components(moments, tr, t, ("mx", "my", "mz"), ("ax", "ay", "az"), "moment about the frame origin, N·mm",
-                     plan)
+    translations, rotations = SPATIAL.translations, SPATIAL.rotations
+    _draw_components(forces, tr, t, tuple(map(SPATIAL.wrench_column, translations)), translations,
+                     "force in the task frame, N", plan)
+    _draw_components(moments, tr, t, tuple(map(SPATIAL.wrench_column, rotations)), rotations,
+                     "moment about the frame origin, N·mm", plan)
     for col, d in (("vx", "x"), ("vy", "y"), ("vz", "z")):
         velocities.plot(t, tr[col], color=_COLOURS[d], lw=1.0, label=f"commanded v{d}")
     velocities.set_ylabel("mm/s")
     velocities.set_title("velocity of the task frame", fontsize=9)
     velocities.legend(fontsize=7, loc="upper right")
-    for k, d in enumerate(("ax", "ay", "az")):
+    for k, d in enumerate(rotations):
         colour = list(_COLOURS.values())[k]
         angles.plot(t, tr[f"tf_{d}"] * _DEG, color=colour, lw=1.2, label=f"frame {d}")
         angles.plot(t, tr[d] * _DEG, color=colour, lw=0.8, ls="--", label=f"tool {d}")
-    both = np.concatenate([tr[c] for c in ("tf_ax", "tf_ay", "tf_az", "ax", "ay", "az")]) * _DEG
+    both = np.concatenate([tr[c] for d in rotations for c in (f"tf_{d}", d)]) * _DEG
     if both.size and float(np.ptp(both)) < 0.01:
         mid = float(np.mean(both))
         angles.set_ylim(mid - 0.01, mid + 0.01)
