@@ -298,9 +298,11 @@ def _num(x, digits=2) -> str:
 
 def format_result(result, plan, path: str) -> str:
     """The per-move table ``ctl run`` prints, and the outcome, trace path and speed lines."""
-    spatial = getattr(plan.world, "space", "planar") == "spatial"
-    forces = ("fx", "fy", "fz", "mx", "my", "mz") if spatial else ("fx", "fy", "mz")
-    poses = ("x", "y", "z", "az") if spatial else ("x", "y", "az")
+    from ..space import space_of
+    space = space_of(getattr(plan.world, "space", "planar"))
+    forces = tuple(space.wrench_column(d) for d in space.directions)
+    # the tool's position and its heading (the tilts of a spatial tool are in the trace and --json)
+    poses = space.translations + ("az",)
     header = ("#", "task", "line", "until that fired", "outcome", "t start", "t end",
               *(f"{k} {'N*mm' if k.startswith('m') else 'N'}" for k in forces),
               *(f"{k} {'deg' if k.startswith('a') else 'mm'}" for k in poses))

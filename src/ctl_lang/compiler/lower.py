@@ -1075,7 +1075,7 @@ class Lowerer:
         if not track:
             return
         # the tangent and the normal: the translations perpendicular to the tracking axis
-        plane = set(PERPENDICULAR.get(track[0].name, ("x", "y")))
+        plane = set(PERPENDICULAR[track[0].name])  # the checker admits only rotations here
         velocity = [d for d in move.directions.values() if d.mode == "velocity" and d.name in plane]
         force = [d for d in move.directions.values() if d.mode == "force" and d.name in plane and d.K_vx]
         if not (velocity and force):
