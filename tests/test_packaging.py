@@ -28,7 +28,7 @@ def test_wheel_contains_the_grammar(wheel):
     with zipfile.ZipFile(wheel) as z:
         names = set(z.namelist())
         assert "ctl_lang/grammar/ctl.lark" in names
-        assert "ctl_lang/syntax/parser.py" in names and "ctl_lang/check.py" in names
+        assert "ctl_lang/syntax/parser.py" in names and "ctl_lang/check/__init__.py" in names
         text = z.read("ctl_lang/grammar/ctl.lark").decode("utf-8")
         entry_points = next(n for n in names if n.endswith(".dist-info/entry_points.txt"))
         assert "ctl = ctl_lang.cli:entry" in z.read(entry_points).decode()
