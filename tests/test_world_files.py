@@ -131,3 +131,25 @@ def test_broken_world_files_say_where_and_what(tmp_path, text, message, line):
 def test_missing_world_file(tmp_path):
     with pytest.raises(WorldError, match="no such world file"):
         build_world(WorldPlan(path="nowhere.toml"), base_dir=str(tmp_path))
+
+
+def test_a_straight_edge_of_many_short_segments_becomes_one_segment(tmp_path):
+    """A world file may list a straight edge as thousands of short segments; they are joined
+    into one (pymunk's index of static shapes degrades when they lie on one line: 100,000 took
+    82 s to add), and the tool meets the same edge."""
+    n = 20_000
+    pieces = "".join(f"[[segment]]\na = [{-0.01 * n + 0.02 * i:.3f}, 5.0]\nb = [{-0.01 * n + 0.02 * (i + 1):.3f}, 5.0]\n"
+                     for i in range(n))
+    many = write(tmp_path, 'name = "many"\n' + pieces, "many.toml")
+    one = write(tmp_path, f'name = "one"\n[[segment]]\na = [{-0.01 * n:.3f}, 5.0]\nb = [{0.01 * n:.3f}, 5.0]\n',
+                "one.toml")
+    readings = []
+    for path in (many, one):
+        backend = PymunkBackend()
+        backend.reset(BackendOptions(RobotPlan(), WorldPlan(path=path)))
+        assert len([s for s in backend._space.shapes if s.body is backend._space.static_body]) == 1
+        for _ in range(100):
+            backend.command(Twist(0.0, 10.0, 0.0))
+            backend.step()
+        readings.append(backend.read())
+    assert readings[0].wrench.fy == pytest.approx(readings[1].wrench.fy, rel=1e-9) and readings[0].wrench.fy > 10.0

@@ -376,7 +376,7 @@ class PymunkBackend:
             shapes.append(disc)
             discs.append(disc)
         round_tool = world.tool.kind == "circle"
-        chains = world.collision_chains() + (() if round_tool else world.hollow_chains())
+        chains = _join_straight_runs(world.collision_chains()) + (() if round_tool else world.hollow_chains())
         for chain in chains:
             closed = len(chain) > 2 and chain[0] == chain[-1]
             pts = list(chain[:-1]) if closed else list(chain)
@@ -719,3 +719,55 @@ def _shrink(points, radius: float) -> list[tuple[float, float]]:
 def _unit(x: float, y: float) -> tuple[float, float]:
     n = math.hypot(x, y)
     return (x / n, y / n)
+
+
+def _join_straight_runs(chains) -> tuple:
+    """The chains, with two-point chains that continue one another end to end along one straight
+    line joined into one: the same edge in fewer segments. (A world file may list a straight
+    edge as many short segments; pymunk's index of static shapes degrades badly when thousands
+    of them lie on one line: 100,000 took 82 s to add.) Every other chain is kept as it is."""
+    chains = list(chains)
+    pairs = [i for i, c in enumerate(chains) if len(c) == 2 and c[0] != c[1]]
+    if len(pairs) < 2:
+        return tuple(chains)
+    at: dict = {}
+    for i in pairs:
+        for end in chains[i]:
+            at.setdefault(tuple(end), []).append(i)
+    used: set = set()
+
+    def straight(a, b, c) -> bool:  # b on the line a-c, between them
+        ux, uy, vx, vy = b[0] - a[0], b[1] - a[1], c[0] - b[0], c[1] - b[1]
+        return ux * vx + uy * vy > 0 and abs(ux * vy - uy * vx) <= 1e-12 * (ux * ux + uy * uy + vx * vx + vy * vy)
+
+    def extend(first, last, forward: bool):
+        """Follow unused straight continuations from ``last`` (away from ``first``)."""
+        while True:
+            for j in at.get(tuple(last), ()):
+                if j in used:
+                    continue
+                p, q = chains[j]
+                nxt = q if tuple(p) == tuple(last) else p
+                if straight(first, last, nxt):
+                    used.add(j)
+                    last = nxt
+                    break
+            else:
+                return last
+
+    joined = {}
+    for i in pairs:
+        if i in used:
+            continue
+        used.add(i)
+        a, b = chains[i]
+        b2 = extend(a, b, True)
+        a2 = extend(b2, a, False)
+        joined[i] = (a2, b2)
+    out = []
+    for i, c in enumerate(chains):
+        if i in joined:
+            out.append(joined[i])
+        elif i not in used:
+            out.append(c)
+    return tuple(out)
