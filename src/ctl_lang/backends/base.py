@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Optional, Protocol, runtime_checkable
 
 __all__ = ["Pose", "Twist", "Wrench", "State", "Pose6", "Twist6", "Wrench6", "State6",
-           "BackendOptions", "Backend", "BackendError", "BackendFault", "load_backend", "available_backends"]
+           "BackendOptions", "Backend", "BackendError", "BackendFault", "load_backend", "available_backends",
+           "SIMULATORS", "simulator_for"]
 
 
 class Pose(NamedTuple):
@@ -171,6 +172,16 @@ class Backend(Protocol):
 
 
 GROUP = "ctl_lang.backends"
+
+
+#: The built-in simulator of each space: what `ctl run`, `ctl repl`, `ctl sweep` and `ctl
+#: reproduce` drive when no ``--backend`` is given.
+SIMULATORS = {"planar": "pymunk", "spatial": "mujoco"}
+
+
+def simulator_for(space: Optional[str]) -> str:
+    """The backend name of the built-in simulator of ``space`` (planar when None)."""
+    return SIMULATORS[space or "planar"]
 
 
 def available_backends() -> list[str]:

@@ -134,7 +134,8 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
     program = parse(text, path)
     checked = check(program, text, path)
     if backend_name is None:  # the built-in simulator of the program's space
-        backend_name = "mujoco" if getattr(checked, "space", "planar") == "spatial" else "pymunk"
+        from ..backends.base import simulator_for
+        backend_name = simulator_for(getattr(checked, "space", None))
     try:  # before lowering: a backend may give its robot model, which the design then uses
         backend = _backend(backend_name, os.path.dirname(os.path.abspath(path)))
     except BackendError as exc:

@@ -403,8 +403,8 @@ class Session:
         want = self.backend_name
         if want is None:
             space = getattr(getattr(plan, "world", None), "space", None) if plan is not None else None
-            want = self._backend_used if space is None and self.backend is not None else (
-                "mujoco" if space == "spatial" else "pymunk")
+            from ..backends.base import simulator_for
+            want = self._backend_used if space is None and self.backend is not None else simulator_for(space)
         if self.backend is None or want != self._backend_used:
             if self.backend is not None:
                 try:

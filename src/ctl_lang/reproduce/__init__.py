@@ -56,7 +56,8 @@ def reproduce(out: Optional[str] = None, *, quick: bool = False, workers: Option
               claim_ids=None, figures: bool = True) -> Reproduction:
     """Run the claims' experiments, judge the claims; with ``out``, write report and figures."""
     from . import claims as cl
-    from .runner import default_workers, run_all
+    from ..sweep.engine import default_workers
+    from .runner import run_all
 
     started = time.perf_counter()
     chosen = select_claims(claim_ids)

@@ -113,11 +113,8 @@ def _columns(trace) -> dict[str, np.ndarray]:
 
 def _backend_for(plan):
     """The simulator ``ctl run`` picks for the plan's space: pymunk (planar) or MuJoCo (spatial)."""
-    if getattr(plan.world, "space", "planar") == "spatial":
-        from ..backends.mujoco_world import MujocoBackend
-        return MujocoBackend()
-    from ..backends.pymunk_world import PymunkBackend
-    return PymunkBackend()
+    from ..backends.base import load_backend, simulator_for
+    return load_backend(simulator_for(getattr(plan.world, "space", None)))
 
 
 def run_one(run: Run) -> RunData:
@@ -162,14 +159,6 @@ def run_one(run: Run) -> RunData:
     return data
 
 
-def default_workers() -> int:
-    """One worker per core the process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
-
-
 def run_all(runs: Iterable[Run], workers: Optional[int] = None) -> dict[str, RunData]:
     """Run every distinct run (by key) and return their data by key.
 
@@ -185,13 +174,13 @@ def run_all(runs: Iterable[Run], workers: Optional[int] = None) -> dict[str, Run
             raise ValueError(f"two different runs share the key {run.key!r}")
         unique[run.key] = run
     ordered = sorted(unique.values(), key=lambda r: (-r.cost, r.key))
+    # the sweep engine's worker processes: one way to run many (ctl sweep uses the same)
+    from ..sweep.engine import default_workers, map_unordered, open_executor
+
     workers = default_workers() if workers is None else max(1, workers)
     workers = min(workers, len(ordered)) if ordered else 1
     if workers == 1:
         return {r.key: run_one(r) for r in ordered}
-    # the sweep engine's worker processes: one way to run many (ctl sweep uses the same)
-    from ..sweep.engine import map_unordered, open_executor
-
     with open_executor(workers) as engine:
         finished = {d.run.key: d for _, d in map_unordered(engine, run_one, ordered, window=len(ordered))}
     return {r.key: finished[r.key] for r in ordered}

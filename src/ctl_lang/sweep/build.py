@@ -53,7 +53,8 @@ def build_from_text(text: str, path: str, vary: Sequence[str] = (), sample: Sequ
         seen[key] = given.text
     targets = {g.target.name: (g.target, g.unit) for g in [*axes, *samples]}
     if backend is None:  # the built-in simulator of the program's space, as ctl run picks it
-        backend = "mujoco" if getattr(checked, "space", "planar") == "spatial" else "pymunk"
+        from ..backends.base import simulator_for
+        backend = simulator_for(getattr(checked, "space", None))
     _known_backend(backend)
     program = ProgramSpec(text, path, targets, tuple(checked.directions), task, backend, max_time,
                           moves=len(nominal.sequence))
