@@ -126,8 +126,8 @@ def per_tick_executor(repeat: int):
 def per_tick_hand(repeat: int):
     """The same arithmetic written out: frame rotation and transforms, three PI laws, a 3x3
     decoupling block, frame integration, two until checks, a 53-value row."""
-    from ctl_lang.compiler.spatial import angles_xyz, task_compliance
-    from ctl_lang.runtime.spatial import _mul, _rodrigues, _tmul
+    from ctl_lang.compiler.spatial import task_compliance
+    from ctl_lang.rotations import exp, mul, tmul, to_xyz
     plan = compile_program(NULL_PROGRAM, "bench.ctl")
     C = task_compliance(plan.robot.compliance, plan.robot.compliance_centre)
     F = [1, 2, 3]
@@ -171,13 +171,13 @@ def per_tick_hand(repeat: int):
             for k, i in enumerate(F):
                 row = Cff[k]
                 u[i] = row[0] * g[0] + row[1] * g[1] + row[2] * g[2]
-            _ = _tmul(R, Rtf)
+            _ = tmul(R, Rtf)
             W = (r[0] * u[0] + r[1] * u[1] + r[2] * u[2], r[3] * u[0] + r[4] * u[1] + r[5] * u[2],
                  r[6] * u[0] + r[7] * u[1] + r[8] * u[2])
             O = (r[2] * u[5], r[5] * u[5], r[8] * u[5])
             backend.command(Twist6(*W, *O))
-            angles = angles_xyz((r[0:3], r[3:6], r[6:9]))
-            Rtf = _mul(Rtf, _rodrigues(0.0, 0.0, T * u[5]))
+            angles = to_xyz(r)
+            Rtf = mul(Rtf, exp(0.0, 0.0, T * u[5]))
             dist += math.sqrt((px - lo[0]) ** 2 + (py - lo[1]) ** 2 + (pz - lo[2]) ** 2)
             lo = (px, py, pz)
             low = measured[0] < 0.5

@@ -89,6 +89,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from ..space import SPATIAL
+from ..rotations import exp, log, mul, mult
 from .base import BackendError, BackendFault, BackendOptions, IDENTITY, Pose6, State6, Twist6, Wrench6
 from .mujoco_scenes import CONTACT_CLASS, Scene, build_scene
 
@@ -161,20 +162,6 @@ class FlangeDriver(Protocol):
 
 # ---- rotations ------------------------------------------------------------------------------
 
-def rotation_log(R: np.ndarray) -> np.ndarray:
-    """The rotation vector of the rotation matrix ``R`` (angle in [0, pi])."""
-    cos = max(-1.0, min(1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
-    angle = math.acos(cos)
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-6:
-        return 0.5 * v
-    if angle > math.pi - 1e-6:  # near a half turn: the axis from the symmetric part
-        i = int(np.argmax(np.diag(R)))
-        axis = (R[:, i] + np.eye(3)[i]) / math.sqrt(max(1e-300, 2.0 * (1.0 + R[i, i])))
-        return angle * axis
-    return (angle / (2.0 * math.sin(angle))) * v
-
-
 def _unwrap(angle: float, previous: float) -> float:
     return angle + 2.0 * math.pi * round((previous - angle) / (2.0 * math.pi))
 
@@ -197,56 +184,13 @@ def held_step_response(omega: float, zeta: float, dt: float, n: int) -> np.ndarr
     return rows
 
 
-def _exp9(x: float, y: float, z: float) -> list[float]:
-    """Row-major exp([w]x) of the rotation vector (x, y, z) (Rodrigues), in floats."""
-    t2 = x * x + y * y + z * z
-    if t2 < 1e-16:
-        a, b = 1.0, 0.5
-    else:
-        t = math.sqrt(t2)
-        a, b = math.sin(t) / t, (1.0 - math.cos(t)) / t2
-    return [1.0 - b * (y * y + z * z), -a * z + b * x * y, a * y + b * x * z,
-            a * z + b * x * y, 1.0 - b * (x * x + z * z), -a * x + b * y * z,
-            -a * y + b * x * z, a * x + b * y * z, 1.0 - b * (x * x + y * y)]
-
-
-def _log9(R: list[float]) -> tuple[float, float, float]:
-    """The rotation vector of a row-major rotation (angle in [0, pi])."""
-    cos = 0.5 * (R[0] + R[4] + R[8] - 1.0)
-    if cos > 1.0 - 1e-12:  # nearly the identity: first order
-        return 0.5 * (R[7] - R[5]), 0.5 * (R[2] - R[6]), 0.5 * (R[3] - R[1])
-    if cos < -0.999:
-        return tuple(rotation_log(np.array(R).reshape(3, 3)).tolist())  # type: ignore[return-value]
-    angle = math.acos(cos)
-    f = angle / (2.0 * math.sin(angle))
-    return f * (R[7] - R[5]), f * (R[2] - R[6]), f * (R[3] - R[1])
-
-
-def _mul9(A: list[float], B: list[float]) -> list[float]:
-    """A·B of row-major 3x3 matrices (unrolled: this runs every period)."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
-    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
-    return [a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
-            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
-            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8]
-
-
-def _mul9t(A: list[float], B: list[float]) -> list[float]:
-    """A·Bᵀ of row-major 3x3 matrices."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
-    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
-    return [a0 * b0 + a1 * b1 + a2 * b2, a0 * b3 + a1 * b4 + a2 * b5, a0 * b6 + a1 * b7 + a2 * b8,
-            a3 * b0 + a4 * b1 + a5 * b2, a3 * b3 + a4 * b4 + a5 * b5, a3 * b6 + a4 * b7 + a5 * b8,
-            a6 * b0 + a7 * b1 + a8 * b2, a6 * b3 + a7 * b4 + a8 * b5, a6 * b6 + a7 * b7 + a8 * b8]
-
-
-def _quat9(R: list[float], cache: list) -> list[float]:
+def _quat9(R: tuple, cache: list) -> list[float]:
     """The unit quaternion (w, x, y, z) of a row-major rotation; ``cache`` ([matrix, quaternion])
     remembers the last one, since most periods do not turn the flange."""
     if R != cache[0]:
         out = np.empty(4)
         mujoco.mju_mat2Quat(out, np.asarray(R, dtype=float))
-        cache[0], cache[1] = list(R), out.tolist()
+        cache[0], cache[1] = tuple(R), out.tolist()
     return cache[1]
 
 
@@ -296,9 +240,9 @@ class PointDriver:
         self._qvel = int(model.joint("flange_x").dofadr[0])
         self.p = [float(v) for v in flange_pos]
         self.v = [0.0, 0.0, 0.0]
-        self.R = [float(v) for v in np.asarray(flange_rot, dtype=float).ravel()]
+        self.R = tuple(float(v) for v in np.asarray(flange_rot, dtype=float).ravel())
         self.w = [0.0, 0.0, 0.0]
-        self.p_d, self.R_d = list(self.p), list(self.R)
+        self.p_d, self.R_d = list(self.p), self.R
         self._anchor = (self.p, self.v, self.R, self.w)
         self._quat_R: list = [None, None]
         self._quat_Rd: list = [None, None]
@@ -314,7 +258,7 @@ class PointDriver:
         vx, vy, vz, wx, wy, wz = twist.tolist() if hasattr(twist, "tolist") else map(float, twist)
         self.p_d = [self.p_d[0] + period * vx, self.p_d[1] + period * vy, self.p_d[2] + period * vz]
         if wx or wy or wz:
-            self.R_d = _mul9(_exp9(period * wx, period * wy, period * wz), self.R_d)
+            self.R_d = mul(exp(period * wx, period * wy, period * wz), self.R_d)
         self._anchor = (self.p, self.v, self.R, self.w)  # where the flange is now, exactly
         f11, f12, f21, f22 = self._coefficients(period)
         p, v = self.p, self.v
@@ -323,12 +267,12 @@ class PointDriver:
         self.v = [f21 * e0[i] + f22 * v[i] for i in range(3)]
         # the rotation: the loop on the rotation vector phi of the flange relative to its start
         # orientation, from phi = 0 towards e, the setpoint's
-        e = _log9(_mul9t(self.R_d, self.R)) if self.R_d != self.R else (0.0, 0.0, 0.0)
+        e = log(mult(self.R_d, self.R)) if self.R_d != self.R else (0.0, 0.0, 0.0)
         w = self.w
         if any(e) or any(w):
             phi = [e[i] - f11 * e[i] + f12 * w[i] for i in range(3)]
             self.w = [-f21 * e[i] + f22 * w[i] for i in range(3)]
-            self.R = _mul9(_exp9(*phi), self.R)
+            self.R = mul(exp(*phi), self.R)
 
     def control(self, model, data) -> None:
         """Once a period (at its first physics step): the flange at the loop's exact state, the
@@ -420,7 +364,7 @@ class MujocoBackend:
         self._warning_stats = tuple(self.data.warning[w] for w in _BLOWUPS)
         self._twist = (0.0,) * 6
         self._p_d = [0.0, 0.0, 0.0]  # tip setpoint p_WEd, m
-        self._R_d = list(IDENTITY)  # R_WEd, row-major
+        self._R_d = IDENTITY  # R_WEd, row-major
         self._flange_d = self._flange_setpoint()
         self.driver.start(self.model, self.data, np.array(self._flange_d), np.array(self._R_d).reshape(3, 3))
         self._place_table()
@@ -460,7 +404,7 @@ class MujocoBackend:
         p = self._p_d
         self._p_d = [p[0] + T * vx, p[1] + T * vy, p[2] + T * vz]
         if wx or wy or wz:
-            self._R_d = _mul9(_exp9(T * wx, T * wy, T * wz), self._R_d)
+            self._R_d = mul(exp(T * wx, T * wy, T * wz), self._R_d)
         # the flange twist that carries the flange setpoint exactly to X_WEd·X_EF
         last, self._flange_d = self._flange_d, self._flange_setpoint()
         new = self._flange_d

@@ -84,12 +84,11 @@ class NullBackend:
         self._running = False
 
     def _step6(self) -> None:
-        from ..compiler.spatial import angles_xyz
-        from ..runtime.spatial import _mul, _rodrigues
+        from ..rotations import exp, mul, to_xyz
         T, (x, y, z), v = self.period, self._p, self._twist
         self._p = p = (x + v.vx * T, y + v.vy * T, z + v.vz * T)
-        self._R = R = _mul(_rodrigues(v.wx * T, v.wy * T, v.wz * T), self._R)  # ω in world axes
+        self._R = R = mul(exp(v.wx * T, v.wy * T, v.wz * T), self._R)  # ω in world axes
         self._tick += 1
-        angles = angles_xyz((R[0:3], R[3:6], R[6:9]))
+        angles = to_xyz(R)
         pose = Pose6(*p, *angles)
         self._state = State6(self._tick * T, pose, v, self._wrench, pose, pose, R)

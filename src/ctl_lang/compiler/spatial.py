@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from typing import Optional, Sequence
 
+from .. import rotations
 from ..space import SPATIAL
 
 __all__ = ["DIRECTIONS", "rotation_xyz", "angles_xyz", "task_compliance", "couplings",
@@ -40,21 +41,14 @@ Matrix = list[list[float]]
 
 
 def rotation_xyz(ax: float, ay: float, az: float) -> Matrix:
-    """``Rz(az)·Ry(ay)·Rx(ax)``: fixed-axis rotations about world x, then y, then z."""
-    cx, sx, cy, sy, cz, sz = math.cos(ax), math.sin(ax), math.cos(ay), math.sin(ay), math.cos(az), math.sin(az)
-    return [[cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-            [-sy, cy * sx, cy * cx]]
+    """``Rz(az)·Ry(ay)·Rx(ax)`` as rows (:func:`ctl_lang.rotations.from_xyz`)."""
+    R = rotations.from_xyz(ax, ay, az)
+    return [list(R[0:3]), list(R[3:6]), list(R[6:9])]
 
 
 def angles_xyz(R: Sequence[Sequence[float]]) -> tuple[float, float, float]:
-    """The fixed-axis angles (ax, ay, az) of a rotation matrix (the inverse of :func:`rotation_xyz`)."""
-    sy = -R[2][0]
-    sy = 1.0 if sy > 1.0 else -1.0 if sy < -1.0 else sy
-    ay = math.asin(sy)
-    if abs(sy) < 1.0 - 1e-12:
-        return math.atan2(R[2][1], R[2][2]), ay, math.atan2(R[1][0], R[0][0])
-    return 0.0, ay, math.atan2(-R[0][1], R[1][1])  # gimbal lock: put it all in az
+    """The fixed-axis angles (ax, ay, az) of a rotation given as rows (:func:`ctl_lang.rotations.to_xyz`)."""
+    return rotations.to_xyz(tuple(v for row in R for v in row))
 
 
 def transpose(A: Matrix) -> Matrix:

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import math
 
+from .. import rotations
+
 __all__ = ["target_laws", "ROT_RADIUS", "RAMP", "GAIN", "TOLERANCE", "TIMEOUT"]
 
 ROT_RADIUS = 50.0  # mm of path per rad of rotation
@@ -69,47 +71,6 @@ def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-# ---- rotations (spatial) ------------------------------------------------------------------------
-
-def _mat(ax: float, ay: float, az: float):
-    from ..compiler.spatial import rotation_xyz
-    return rotation_xyz(ax, ay, az)
-
-
-def _mul(A, B):
-    return [[sum(A[i][k] * B[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-
-
-def _T(A):
-    return [list(r) for r in zip(*A)]
-
-
-def _log(R) -> tuple[float, float, float]:
-    """The rotation vector (axis × angle) of a rotation matrix."""
-    c = max(-1.0, min(1.0, 0.5 * (R[0][0] + R[1][1] + R[2][2] - 1.0)))
-    angle = math.acos(c)
-    v = (R[2][1] - R[1][2], R[0][2] - R[2][0], R[1][0] - R[0][1])
-    if angle < 1e-9:
-        return 0.5 * v[0], 0.5 * v[1], 0.5 * v[2]
-    s = math.sin(angle)
-    if s < 1e-6:  # a half turn: the axis from the diagonal
-        axis = [math.sqrt(max(0.0, 0.5 * (R[i][i] + 1.0))) for i in range(3)]
-        return tuple(angle * x for x in axis)
-    k = angle / (2.0 * s)
-    return v[0] * k, v[1] * k, v[2] * k
-
-
-def _exp(r):
-    angle = math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
-    if angle < 1e-12:
-        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    x, y, z = (c / angle for c in r)
-    c, s, C = math.cos(angle), math.sin(angle), 1.0 - math.cos(angle)
-    return [[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-            [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-            [z * x * C - y * s, z * y * C + x * s, c + z * z * C]]
-
-
 # ---- the laws --------------------------------------------------------------------------------------
 
 def target_laws(target, S: list, space, SP: list, lag: float, resolution: float = 0.0):
@@ -133,15 +94,15 @@ def target_laws(target, S: list, space, SP: list, lag: float, resolution: float 
         given = values[:n]
         angles = values[n:] or None
         if spatial:
-            R0 = _mat(*pose[3:])
+            R0 = rotations.from_xyz(*pose[3:])
             if target.frame == "tool":
                 d = given
-                pt = [p0[i] + sum(R0[i][k] * d[k] for k in range(3)) for i in range(3)]
-                Rt = _mul(R0, _mat(*angles)) if angles else R0
+                pt = [p0[i] + sum(R0[3 * i + k] * d[k] for k in range(3)) for i in range(3)]
+                Rt = rotations.mul(R0, rotations.from_xyz(*angles)) if angles else R0
             else:
                 pt = given
-                Rt = _mat(*angles) if angles else R0
-            rot = _log(_mul(Rt, _T(R0)))  # world axes
+                Rt = rotations.from_xyz(*angles) if angles else R0
+            rot = rotations.log(rotations.mult(Rt, R0))  # world axes
             angle = math.sqrt(sum(c * c for c in rot))
         else:
             az0 = pose[2]
@@ -168,9 +129,9 @@ def target_laws(target, S: list, space, SP: list, lag: float, resolution: float 
         p = [S[slots[i]] for i in range(n)]
         e_t = [state["p0"][i] + f * state["dp"][i] - p[i] for i in range(n)]
         if spatial:
-            R = _mat(*(S[slots[i]] for i in range(3, 6)))
-            Rref = _mul(_exp(tuple(f * c for c in state["rot"])), state["R0"])
-            e_r = list(_log(_mul(Rref, _T(R))))
+            R = rotations.from_xyz(*(S[slots[i]] for i in range(3, 6)))
+            Rref = rotations.mul(rotations.exp(*(f * c for c in state["rot"])), state["R0"])
+            e_r = list(rotations.log(rotations.mult(Rref, R)))
         else:
             e_r = [_wrap(state["R0"] + f * state["rot"][0] - S[slots[2]])]
         return e_t, e_r

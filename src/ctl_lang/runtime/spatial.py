@@ -40,7 +40,8 @@ import math
 import time
 
 from ..backends.base import BackendFault, Twist6
-from ..compiler.spatial import angles_xyz, rotation_xyz, task_compliance
+from ..compiler.spatial import task_compliance
+from ..rotations import exp, from_xyz, mul, orthonormalise, tmul, to_xyz
 from ..errors import CtlRuntimeError, Diagnostic
 from ..space import PERPENDICULAR, SPATIAL
 from . import conditions as C
@@ -61,55 +62,6 @@ _STATE6_FIELDS = ("t", "pose.x", "pose.y", "pose.z", "pose.ax", "pose.ay", "pose
                   "twist.vx", "twist.vy", "twist.vz", "twist.wx", "twist.wy", "twist.wz",
                   "wrench.fx", "wrench.fy", "wrench.fz", "wrench.mx", "wrench.my", "wrench.mz")
 _RECOMPUTE = 1e-3  # the frame turned this much against the tool: recompute the compliance
-
-
-def _rodrigues(wx: float, wy: float, wz: float) -> tuple:
-    """exp([w]×) as a row-major 3x3 tuple (a rotation by |w| about w)."""
-    th = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if th < 1e-12:
-        return (1.0, -wz, wy, wz, 1.0, -wx, -wy, wx, 1.0)
-    kx, ky, kz = wx / th, wy / th, wz / th
-    c, s = math.cos(th), math.sin(th)
-    v = 1.0 - c
-    return (c + kx * kx * v, kx * ky * v - kz * s, kx * kz * v + ky * s,
-            ky * kx * v + kz * s, c + ky * ky * v, ky * kz * v - kx * s,
-            kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v)
-
-
-def _mul(A: tuple, B: tuple) -> tuple:
-    """A·B for row-major 3x3 tuples."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
-    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
-    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
-            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
-            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
-
-
-def _tmul(A: tuple, B: tuple) -> tuple:
-    """Aᵀ·B for row-major 3x3 tuples."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
-    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
-    return (a0 * b0 + a3 * b3 + a6 * b6, a0 * b1 + a3 * b4 + a6 * b7, a0 * b2 + a3 * b5 + a6 * b8,
-            a1 * b0 + a4 * b3 + a7 * b6, a1 * b1 + a4 * b4 + a7 * b7, a1 * b2 + a4 * b5 + a7 * b8,
-            a2 * b0 + a5 * b3 + a8 * b6, a2 * b1 + a5 * b4 + a8 * b7, a2 * b2 + a5 * b5 + a8 * b8)
-
-
-def _orthonormalise(R: tuple) -> tuple:
-    """The nearest rotation to an almost-orthonormal R (Gram-Schmidt on the columns)."""
-    x = (R[0], R[3], R[6])
-    n = math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
-    x = (x[0] / n, x[1] / n, x[2] / n)
-    y = (R[1], R[4], R[7])
-    d = x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
-    y = (y[0] - d * x[0], y[1] - d * x[1], y[2] - d * x[2])
-    n = math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2)
-    y = (y[0] / n, y[1] / n, y[2] / n)
-    z = (x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0])
-    return (x[0], y[0], z[0], x[1], y[1], z[1], x[2], y[2], z[2])
-
-
-def _flat(M) -> tuple:
-    return tuple(v for row in M for v in row)
 
 
 class SpatialRunner(_Runner):
@@ -232,7 +184,7 @@ class SpatialRunner(_Runner):
             Rtf = carry.frame_az  # spatial: the carried rotation matrix
         if frame.orientation == "world":
             angles = frame.angle if isinstance(frame.angle, tuple) else (0.0, 0.0, float(frame.angle or 0.0))
-            Rtf = _flat(rotation_xyz(*angles))
+            Rtf = from_xyz(*angles)
         fmax2, tmax, vmax2 = lim.force2, lim.torque, lim.velocity2
         tmax2 = tmax * tmax
         delay, pending = self.delay, carry.pending
@@ -275,7 +227,7 @@ class SpatialRunner(_Runner):
                 raise _explain6(lim, wr, tw)
             R = st[6] if len(st) > 6 else None
             if R is None or len(R) != 9:
-                R = _flat(rotation_xyz(pax, pay, paz))
+                R = from_xyz(pax, pay, paz)
             if t0 is None:  # first tick of the move
                 t0 = t
                 if self.t_first is None:
@@ -346,7 +298,7 @@ class SpatialRunner(_Runner):
             if force_idx:
                 g = [u[i] for i in force_idx]
                 if decouple is not None:
-                    R_rel = _tmul(R, Rtf)
+                    R_rel = tmul(R, Rtf)
                     offset = None
                     if not origin_tool:  # the frame origin relative to the tip, in tool axes
                         offset = (-(R[0] * rx + R[3] * ry + R[6] * rz), -(R[1] * rx + R[4] * ry + R[7] * rz),
@@ -375,7 +327,7 @@ class SpatialRunner(_Runner):
             fwy = uwy if turns[1] else 0.0
             fwz = uwz if turns[2] else 0.0
             if turning and (fwx or fwy or fwz):
-                Rm = _mul(Rtf, _rodrigues(0.5 * T * fwx, 0.5 * T * fwy, 0.5 * T * fwz))
+                Rm = mul(Rtf, exp(0.5 * T * fwx, 0.5 * T * fwy, 0.5 * T * fwz))
             else:
                 Rm = Rtf
             m0, m1, m2, m3, m4, m5, m6, m7, m8 = Rm
@@ -419,11 +371,11 @@ class SpatialRunner(_Runner):
                 raise Fault(fault.kind, fault.message) from None
             except Exception as exc:
                 raise Fault("backend error", f"the backend failed in command(): {_describe(exc)}") from None
-            tf_angles = angles_xyz(((r0, r1, r2), (r3, r4, r5), (r6, r7, r8)))
+            tf_angles = to_xyz(Rtf)
             if turning and (fwx or fwy or fwz):
-                Rtf = _mul(Rtf, _rodrigues(T * fwx, T * fwy, T * fwz))
+                Rtf = mul(Rtf, exp(T * fwx, T * fwy, T * fwz))
                 if not ticks & 255:
-                    Rtf = _orthonormalise(Rtf)
+                    Rtf = orthonormalise(Rtf)
             # 6. until, 7. trace
             fired = check()
             cmd = st[4]
