@@ -47,9 +47,6 @@ SLOT_DISPLACEMENT = {d: PLANAR.slot(d, "displacement") for d in PLANAR.direction
 SLOT_THETA = PLANAR.slot_theta  # the tracking estimate of this tick (for the trace)
 N_SLOTS = PLANAR.n_slots
 
-_BY_QUANTITY = {"force": SLOT_FORCE, "velocity": SLOT_VELOCITY, "position": SLOT_POSITION,
-                "displacement": SLOT_DISPLACEMENT}
-
 
 def slot_of(direction: str | None, quantity: str, space: Space = PLANAR) -> int:
     """The slot index of a measurement in ``space`` (the planar tables above are its special

@@ -75,7 +75,9 @@ class SpatialRunner(_Runner):
         super().__init__(*args, **kwargs)
         self.decouple = decouple
         robot = self.plan.robot
-        self._compliance = {d: float(robot.compliance.get(d, 1e-4 if d.startswith("a") else 0.32)) for d in _DIRS}
+        from ..compiler.lower import DEFAULT_ROTATIONAL_COMPLIANCE, DEFAULT_TRANSLATIONAL_COMPLIANCE
+        default = {True: DEFAULT_ROTATIONAL_COMPLIANCE, False: DEFAULT_TRANSLATIONAL_COMPLIANCE}
+        self._compliance = {d: float(robot.compliance.get(d, default[SPATIAL.is_rotation(d)])) for d in _DIRS}
         self._centre = getattr(robot, "compliance_centre", None)
 
     # `last`: (t, x, y, z, ax, ay, az, fx, fy, fz, mx, my, mz)
