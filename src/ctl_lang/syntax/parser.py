@@ -21,7 +21,7 @@ from lark.exceptions import UnexpectedInput
 from ..errors import CtlSyntaxError
 from . import ast
 
-__all__ = ["parse", "load_grammar", "grammar_text", "is_complete"]
+__all__ = ["parse", "parse_fast", "load_grammar", "grammar_text", "is_complete"]
 
 _SOURCE_GRAMMAR = Path(__file__).resolve().parents[3] / "grammar" / "ctl.lark"
 
@@ -548,6 +548,9 @@ class _Inline:
 
 def parse(text: str, path: str = "<input>") -> ast.Program:
     """Parse a whole program; raise :class:`CtlSyntaxError` on the first syntax error."""
+    program = parse_fast(text)
+    if program is not None:
+        return program
     parser = load_grammar()
     parser.options.transformer.depth.clear()
     parser.options.transformer.builder.grouped.clear()
@@ -566,6 +569,49 @@ def parse(text: str, path: str = "<input>") -> ast.Program:
         _SOURCE.reset(reset)
         parser.options.transformer.depth.clear()
         parser.options.transformer.builder.grouped.clear()
+
+
+@functools.lru_cache(maxsize=None)
+def _fast_lexer():
+    from .scan import FastLexer
+    parser = load_grammar()
+    return FastLexer(parser.lexer_conf.terminals, parser.lexer_conf.ignore, _lalr(parser).parse_table)
+
+
+def _lalr(parser: Lark):
+    return parser.parser.parser.parser  # Lark's LALR loop, with the transformer's callbacks
+
+
+class _FastTokens:
+    """What Lark's LALR loop asks of a lexer: ``lex(parser_state)`` yielding tokens."""
+
+    __slots__ = ("lexer", "text")
+
+    def __init__(self, lexer, text: str):
+        self.lexer, self.text = lexer, text
+
+    def lex(self, parser_state):
+        return self.lexer.lex(self.text, parser_state)
+
+
+def parse_fast(text: str) -> Optional[ast.Program]:
+    """The program parsed with the fast lexer (:mod:`.scan`), or None where only Lark's own
+    lexer can say what the text is: a syntax error, or a token the fast lexer leaves to it.
+
+    Same parse table, same callbacks, same tokens: a result here is the result of the full path.
+    """
+    from .scan import Fallback
+    parser = load_grammar()
+    inline = parser.options.transformer
+    inline.depth.clear()
+    inline.builder.grouped.clear()
+    try:
+        return _lalr(parser).parse(_FastTokens(_fast_lexer(), text), "start")
+    except (Fallback, UnexpectedInput, _GluedKeyword, _TooDeep, RecursionError):
+        return None
+    finally:
+        inline.depth.clear()
+        inline.builder.grouped.clear()
 
 
 def too_deep(path: str, span: ast.Span | None = None):
