@@ -12,6 +12,7 @@ Run: ``python benchmarks/bench_frontend.py [--lines N] [--runs K] [--profile]``.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import statistics
 import subprocess
@@ -69,7 +70,7 @@ def generated_program(lines: int) -> str:
     return "".join(parts)
 
 
-def throughput(lines: int, repeats: int = 3) -> tuple[float, float, float, int]:
+def throughput(lines: int, repeats: int = 5) -> tuple[float, float, float, int]:
     from ctl_lang.check import check
     from ctl_lang.syntax import parse
 
@@ -116,8 +117,11 @@ def main() -> None:
     print(f"parse+check: {n} lines in {p + c:.3f} s (parse {p:.3f} s, check {c:.3f} s) "
           f"= {rate:,.0f} lines/s  (target >= 20,000)")
     times = cold_check(args.runs)
+    bytecode = "off: PYTHONDONTWRITEBYTECODE is set" if sys.flags.dont_write_bytecode else "on"
     print(f"cold `ctl check programs/contour.ctl`: median {statistics.median(times):.3f} s, "
-          f"min {min(times):.3f} s over {len(times)} runs  (target <= 0.3 s)")
+          f"min {min(times):.3f} s over {len(times)} runs  (target <= 0.3 s; Python's bytecode "
+          f"cache {bytecode})")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
 
 
 if __name__ == "__main__":

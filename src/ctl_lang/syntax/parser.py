@@ -518,7 +518,12 @@ class _Inline:
 
         def limited(children):
             node = callback(children)
-            d = 1 + max((depth.get(id(c), 0) for c in children if isinstance(c, ast.Node)), default=0)
+            d = 1
+            for c in children:
+                if type(c) is not Token and isinstance(c, ast.Node):
+                    below = depth.get(id(c), 0)
+                    if below >= d:
+                        d = below + 1
             if d > MAX_NESTING:
                 raise _TooDeep(node.span)
             depth[id(node)] = d
