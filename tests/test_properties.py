@@ -266,7 +266,9 @@ def test_deep_nesting_fails_cleanly(depth, wrap, place):
     _compile_end(place.format(inner))
 
 
-GLUE = re.compile(r"\b(world|robot|param|frame|task|run|move|limit|until|using|origin|orientation)([ \t]+)(?=[A-Za-z_])")
+GLUE = re.compile(r"\b(world|robot|param|frame|task|run|move|limit|until|using|origin|orientation)([ \t]+)(?=[A-Za-z_])"
+                  # a number and the word after it that is no unit: `zeta = 0.75compliance`
+                  r"|(?<![\w.])([0-9]+(?:\.[0-9]+)?)(\s+)(?=(?!(?:mm|cm|um|m|kN|mN|N|ms|us|s|min|kHz|Hz|mrad|rad|deg)\b)[A-Za-z_])")
 
 
 STATEMENT_KEYWORDS = ["world", "robot", "param", "frame", "task", "run", "move"]
@@ -279,7 +281,8 @@ def test_glued_keywords_are_syntax_errors(seed, data):
              if "#" not in seed[seed.rfind("\n", 0, m.start()) + 1:m.start()]]
     if data.draw(st.booleans()):
         m = data.draw(st.sampled_from(spots))
-        text = seed[:m.start(2)] + seed[m.end(2):]  # `task go` -> `taskgo`
+        gap = 2 if m.group(2) is not None else 4
+        text = seed[:m.start(gap)] + seed[m.end(gap):]  # `task go` -> `taskgo`, `0.75 omega` -> `0.75omega`
     else:  # a new statement whose keyword runs into a name: `paramspeed = 1 N`, `rungo`
         keyword = data.draw(st.sampled_from(STATEMENT_KEYWORDS))
         name = data.draw(st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,8}", fullmatch=True))

@@ -31,21 +31,24 @@ class _Recorder:
 
     def lex(self, parser_state):
         for token in self.inner.lex(parser_state):
-            self.tokens.append((token.type, str(token), token.start_pos, token.line, token.column,
-                                token.end_line, token.end_column, token.end_pos))
+            self.tokens.append(token)
             yield token
 
 
-def _feed(lexer, text):
+def _fields(tokens):
+    return [(t.type, str(t), t.start_pos, t.line, t.column, t.end_line, t.end_column, t.end_pos)
+            for t in tokens]
+
+
+def _run(parse, text):
     """(outcome, tokens): outcome is 'ok', 'fallback' or the error's class name."""
-    grammar = syntax_parser.load_grammar()
-    inline = grammar.options.transformer
+    inline = syntax_parser.load_grammar().options.transformer
     inline.depth.clear()
     inline.builder.grouped.clear()
-    recorder = _Recorder(lexer)
     reset = syntax_parser._SOURCE.set(text)  # Lark's path checks keywords against the text
+    tokens = []
     try:
-        syntax_parser._lalr(grammar).parse(recorder, "start")
+        parse(tokens)
         outcome = "ok"
     except Fallback:
         outcome = "fallback"
@@ -55,15 +58,24 @@ def _feed(lexer, text):
         syntax_parser._SOURCE.reset(reset)
         inline.depth.clear()
         inline.builder.grouped.clear()
-    return outcome, recorder.tokens
+    return outcome, _fields(tokens)
+
+
+def _lark(text, tokens):
+    grammar = syntax_parser.load_grammar()
+    recorder = _Recorder(LexerThread.from_text(grammar.parser.lexer, text))
+    try:
+        syntax_parser._lalr(grammar).parse(recorder, "start")
+    finally:
+        tokens.extend(recorder.tokens)
 
 
 def _compare(text):
-    grammar = syntax_parser.load_grammar()
-    ref_outcome, ref = _feed(LexerThread.from_text(grammar.parser.lexer, text), text)
-    outcome, fast = _feed(syntax_parser._FastTokens(syntax_parser._fast_lexer(), text), text)
+    ref_outcome, ref = _run(lambda tokens: _lark(text, tokens), text)
+    outcome, fast = _run(lambda tokens: syntax_parser._fast_parser().parse(text, tokens), text)
     if outcome == "fallback":
-        assert fast == ref[:len(fast)], "the fast lexer gave other tokens before it stopped"
+        assert fast == ref[:len(fast)], "the fast path took other tokens before it stopped"
+        assert ref_outcome != "ok", "the fast path gave up on a program Lark parses"
     else:
         assert (outcome, fast) == (ref_outcome, ref)
     return outcome

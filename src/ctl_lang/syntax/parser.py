@@ -48,59 +48,80 @@ def load_grammar() -> Lark:
         maybe_placeholders=True,
         cache=_cache_path(),
         transformer=_Inline(_ToAst()),
-        lexer_callbacks=_keyword_callbacks(grammar_text()),
+        postlex=_WholeWords(grammar_text()),
     )
 
 
 # ---- keywords are whole words ------------------------------------------------------------------
 # Lark's contextual lexer tries only the terminals the parser can take next. Where a keyword can
 # come but a name cannot (the start of a statement), `taskgo {}` lexed as `task` `go`, and
-# `rungo` ran task `go`. Every keyword token is therefore checked against the text around it:
-# a letter, digit or `_` right before or after it is an error.
+# `rungo` ran task `go`; where a name can come too, a word run into the number before it
+# (`zeta = 0.75compliance`) lexed as `0.75` `compliance`. Every word the parser gets — a keyword
+# or a name — is therefore checked against the text around it: a letter, digit or `_` right
+# before or after it is an error. The check is a post-lexer, so it sees each token after Lark
+# has decided its type (a name that is a keyword is retyped after Lark's own callbacks run).
 
 _SOURCE: contextvars.ContextVar[Optional[str]] = contextvars.ContextVar("ctl_source", default=None)
 _WORD_CHAR = re.compile(r"[A-Za-z0-9_]")
 
 
 class _GluedKeyword(Exception):
-    """A keyword run together with the word before or after it."""
+    """A word (keyword or name) run together with the word or number before or after it."""
 
     def __init__(self, token: Token, word: str, start: int):
         super().__init__(word)
         self.token, self.word, self.start = token, word, start
 
 
-def _keyword_callbacks(grammar: str) -> dict:
-    words = set(re.findall(r'"([A-Za-z_][A-Za-z0-9_]*)"', grammar))
-    return {word.upper(): _whole_word for word in words}  # Lark names a keyword's terminal so
+class _WholeWords:
+    """Lark post-lexer: passes the tokens on, refusing a word glued to its neighbours."""
+
+    always_accept = ()
+
+    def __init__(self, grammar: str):
+        words = set(re.findall(r'"([A-Za-z_][A-Za-z0-9_]*)"', grammar))
+        self.types = frozenset({word.upper() for word in words} | {"NAME"})  # Lark names keywords so
+
+    def process(self, stream):
+        types = self.types
+        for token in stream:
+            if token.type in types:
+                _whole_word(token)
+            yield token
 
 
-def _whole_word(token: Token) -> Token:
+def _whole_word(token: Token) -> None:
     text = _SOURCE.get()
     start, end = token.start_pos, token.end_pos
     if text is None or text[start:end] != token:  # not lexing the program being parsed
-        return token
+        return
     before = start > 0 and _WORD_CHAR.match(text, start - 1)
     after = end < len(text) and _WORD_CHAR.match(text, end)
     if before or after:
         lo, hi = start, end
-        while lo > 0 and _WORD_CHAR.match(text, lo - 1):
+        while lo > 0 and (_WORD_CHAR.match(text, lo - 1) or text[lo - 1] == "." and lo < start):
             lo -= 1
         while hi < len(text) and _WORD_CHAR.match(text, hi):
             hi += 1
         raise _GluedKeyword(token, text[lo:hi], lo)
-    return token
 
 
 def _glued_diagnostic(exc: _GluedKeyword, text: str, path: str):
     from ..errors import Diagnostic
     line = text.count("\n", 0, exc.start) + 1
     col = exc.start - (text.rfind("\n", 0, exc.start) + 1) + 1
-    keyword, word = str(exc.token), exc.word
+    word, token = exc.word, exc.token
+    keyword = str(token)
     rest = word[len(keyword):] if word.startswith(keyword) else None
-    if rest and len(word) <= 40:
+    lead = word[:len(word) - len(keyword)] if word.endswith(keyword) else None
+    if rest and len(word) <= 40 and token.type != "NAME":
         hint = (f"did you mean `{keyword}`? A keyword is a whole word: write `{keyword} {rest}` "
                 f"if `{rest}` is a name")
+    elif lead and lead[0] in "0123456789." and len(word) <= 40:
+        hint = (f"a number and a word run together: write `{lead} {keyword}`; only a unit may "
+                "touch its number (`10mm`)")
+    elif token.type == "NAME":
+        hint = "names and keywords are whole words, separated by spaces or punctuation"
     else:
         hint = f"`{keyword}` is a keyword; keywords are whole words, separated by spaces"
     shown = word if len(word) <= 40 else word[:39] + "…"
@@ -577,42 +598,30 @@ def parse(text: str, path: str = "<input>") -> ast.Program:
 
 
 @functools.lru_cache(maxsize=None)
-def _fast_lexer():
-    from .scan import FastLexer
+def _fast_parser():
+    from .scan import FastParser
     parser = load_grammar()
-    return FastLexer(parser.lexer_conf.terminals, parser.lexer_conf.ignore, _lalr(parser).parse_table)
+    lalr = _lalr(parser)
+    return FastParser(parser.lexer_conf.terminals, parser.lexer_conf.ignore, lalr.parse_table, lalr.callbacks)
 
 
 def _lalr(parser: Lark):
     return parser.parser.parser.parser  # Lark's LALR loop, with the transformer's callbacks
 
 
-class _FastTokens:
-    """What Lark's LALR loop asks of a lexer: ``lex(parser_state)`` yielding tokens."""
-
-    __slots__ = ("lexer", "text")
-
-    def __init__(self, lexer, text: str):
-        self.lexer, self.text = lexer, text
-
-    def lex(self, parser_state):
-        return self.lexer.lex(self.text, parser_state)
-
-
-def parse_fast(text: str) -> Optional[ast.Program]:
-    """The program parsed with the fast lexer (:mod:`.scan`), or None where only Lark's own
-    lexer can say what the text is: a syntax error, or a token the fast lexer leaves to it.
+def parse_fast(text: str, tokens: Optional[list] = None) -> Optional[ast.Program]:
+    """The program parsed on the fast path (:mod:`.scan`), or None where only Lark's lexer
+    and loop can say what the text is: a syntax error, or a token the fast path leaves to them.
 
     Same parse table, same callbacks, same tokens: a result here is the result of the full path.
     """
     from .scan import Fallback
-    parser = load_grammar()
-    inline = parser.options.transformer
+    inline = load_grammar().options.transformer
     inline.depth.clear()
     inline.builder.grouped.clear()
     try:
-        return _lalr(parser).parse(_FastTokens(_fast_lexer(), text), "start")
-    except (Fallback, UnexpectedInput, _GluedKeyword, _TooDeep, RecursionError):
+        return _fast_parser().parse(text, tokens)
+    except (Fallback, _GluedKeyword, _TooDeep, RecursionError):
         return None
     finally:
         inline.depth.clear()

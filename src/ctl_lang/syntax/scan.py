@@ -1,22 +1,24 @@
-# scan.py - the fast lexer: one regular expression for all tokens, the parser's state for context
-"""A lexer that gives Lark's LALR parser the same tokens as Lark's contextual lexer, faster.
+# scan.py - the fast path of the parser: one regular expression a token, Lark's LALR table
+"""Parse with Lark's own LALR table and callbacks, lexing as Lark's contextual lexer does, faster.
 
 Lark's contextual lexer matches each token with the terminals of the parser's current state
-only, and matches the whitespace between tokens as a token of its own. Here one regular
-expression takes the gap and the next token in one match, and the parser's state is consulted
-only where the grammar is ambiguous without it:
+only, matches the whitespace between tokens as a token of its own, and hands each token to the
+LALR loop through a generator. Here one regular expression takes the gap and the next token in
+one match, the LALR loop runs in the same function over the same table (Lark's, with each
+reduction's callback looked up once), and the parser's state is consulted only where the grammar
+is ambiguous without it:
 
 * a word is the keyword when the state takes that keyword, else a ``NAME`` when the state takes
   a name (``param force = …`` names a param ``force``);
-* right after a number the state takes a ``UNIT`` and a unit is tried first, as the grammar's
+* right after a number the state takes a ``UNIT``, and a unit is tried first, as the grammar's
   priority on ``UNIT`` says (``10 mm/s``).
 
-Everything else the contextual lexer would decide by itself — a token the state does not take,
-a keyword run into the word before it, a character no terminal matches, an operator where the
-state takes only a shorter one — makes this lexer stop with :class:`Fallback`; the caller then
-parses the text again with Lark's own lexer, which gives the exact result or error that a user
-would have seen without this module. So the fast path is only ever a faster way to the same
-tokens: tests compare both lexers on every program, golden case and fuzzed input.
+Anything else, and anything that is not a well-formed program — a token the state does not
+take, a word run into the number before it, a character no terminal matches, an operator where
+the state takes only a shorter one — stops this parser with :class:`Fallback`; the caller then
+parses the text again with Lark's lexer and loop, which give the result or the syntax error a
+user would have seen without this module. So the fast path is only ever a faster way to the
+same tree: tests compare its tokens with Lark's on every program, golden case and fuzzed input.
 """
 
 from __future__ import annotations
@@ -25,19 +27,20 @@ import re
 
 from lark import Token
 from lark.lexer import PatternStr
+from lark.parsers.lalr_analysis import Shift
 
-__all__ = ["Fallback", "FastLexer"]
+__all__ = ["Fallback", "FastParser"]
 
 _new_token = getattr(Token, "_future_new", Token)  # Token() without the keyword-argument shim
 _WORD_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_")
 
 
 class Fallback(Exception):
-    """The fast lexer cannot decide this token the way Lark's contextual lexer would."""
+    """The fast path stops here: only Lark's lexer and loop can say what the text is."""
 
 
-class FastLexer:
-    """Tokens for ``parse_table``'s states, from the terminals of a loaded Lark grammar.
+class FastParser:
+    """A parser on Lark's ``parse_table`` and ``callbacks``, its lexer built from Lark's terminals.
 
     The grammar must have the shape of ``ctl.lark``: the regular terminals ``NAME``,
     ``NUMBER``, ``STRING`` and ``UNIT``, one ignored gap terminal, and literal keywords and
@@ -45,7 +48,7 @@ class FastLexer:
     the grammar file rather than repeating its patterns.
     """
 
-    def __init__(self, terminals, ignore, parse_table):
+    def __init__(self, terminals, ignore, parse_table, callbacks, start: str = "start"):
         by_name = {t.name: t for t in terminals}
         expected = {"NAME", "NUMBER", "STRING", "UNIT"}
         regexps = {t.name for t in terminals if not isinstance(t.pattern, PatternStr)}
@@ -75,49 +78,93 @@ class FastLexer:
             f"|(?P<OP>{ops})"
             f"|(?P<STRING>{by_name['STRING'].pattern.to_regexp()}))")
         self.unit = re.compile(by_name["UNIT"].pattern.to_regexp())
-        self.states = parse_table.states  # state -> {symbol: action}: the symbols it takes
+        self.start_state = parse_table.start_states[start]
+        self.end_state = parse_table.end_states[start]
+        # the table with its actions unpacked: a shift is the next state (an int), a reduction
+        # (length of the rule, the rule's name, its callback); the callback is None for a rule
+        # that passes its one child up (`?expr: term`): the value stays where it is on the stack
+        self.table = {
+            state: {symbol: arg if action is Shift else
+                    (len(arg.expansion), arg.origin.name, None if _passes_child_up(arg) else callbacks[arg])
+                    for symbol, (action, arg) in actions.items()}
+            for state, actions in parse_table.states.items()}
 
-    def lex(self, text: str, parser_state):
-        """Yield the tokens of ``text``; ``parser_state`` is the LALR state being fed."""
-        stack = parser_state.state_stack
-        states, keywords, operators = self.states, self.keywords, self.operators
+    def parse(self, text: str, tokens: list | None = None):
+        """The value of the start rule's callback for ``text``; raises :class:`Fallback`.
+
+        ``tokens``, when given, receives every token as the parser takes it (the tests compare
+        them with the tokens of Lark's contextual lexer).
+        """
+        table, keywords, operators, end_state = self.table, self.keywords, self.operators, self.end_state
         match, unit = self.token.match, self.unit.match
         new, word_chars = _new_token, _WORD_CHARS
+        stack, values = [self.start_state], []
         pos, line, line_start, size = 0, 1, 0, len(text)
         while True:
             m = match(text, pos)
+            takes = table[stack[-1]]
             if m is None:  # the end, after any gap; or a character no token starts with
                 gap = self.gap.match(text, pos)
                 if (gap.end() if gap else pos) < size:
                     raise Fallback(pos)
-                return
-            kind = m.lastgroup
-            start, end = m.span(kind)
-            if start != pos:  # the gap before the token: count its lines
-                newlines = text.count("\n", pos, start)
-                if newlines:
-                    line += newlines
-                    line_start = text.rindex("\n", pos, start) + 1
-            takes = states[stack[-1]]
-            if "UNIT" in takes:
-                u = unit(text, start)
-                if u is not None:
-                    kind, end = "UNIT", u.end()
-            value = text[start:end]
-            if kind == "NAME":
-                keyword = keywords.get(value)
-                if keyword is not None and keyword in takes:
+                kind, token, start = "$END", None, size
+            else:
+                kind = m.lastgroup
+                start, end = m.span(kind)
+                if start != pos:  # the gap before the token: count its lines
+                    newlines = text.count("\n", pos, start)
+                    if newlines:
+                        line += newlines
+                        line_start = text.rindex("\n", pos, start) + 1
+                if "UNIT" in takes:
+                    u = unit(text, start)
+                    if u is not None:
+                        kind, end = "UNIT", u.end()
+                value = text[start:end]
+                if kind == "NAME":
                     if start and text[start - 1] in word_chars:
-                        raise Fallback(start)  # run into the word before it: Lark's error
-                    kind = keyword
-                elif "NAME" not in takes:
-                    raise Fallback(start)
-            elif kind == "OP":
-                kind = operators.get(value)  # None for a `%` that is not a unit here
-                if kind not in takes:
-                    raise Fallback(start)
-            elif kind not in takes:
-                raise Fallback(start)
-            column = start - line_start + 1
-            yield new(kind, value, start, line, column, line, column + end - start, end)
+                        raise Fallback(start)  # run into the number before it: the parser's error
+                    keyword = keywords.get(value)
+                    if keyword is not None and keyword in takes:
+                        kind = keyword
+                elif kind == "OP":
+                    kind = operators.get(value)  # None for a `%` that is not a unit here
+                column = start - line_start + 1
+                token = new(kind, value, start, line, column, line, column + end - start, end)
+            while True:  # reduce until the token shifts (or, at the end, the start rule is done)
+                action = takes.get(kind)
+                if action is None:
+                    raise Fallback(start)  # a syntax error, or a token only Lark's lexer sees
+                if type(action) is int:
+                    if token is None:
+                        raise Fallback(start)
+                    stack.append(action)
+                    values.append(token)
+                    if tokens is not None:
+                        tokens.append(token)
+                    break
+                length, name, callback = action
+                if callback is None:  # one child, passed up as it is
+                    stack.pop()
+                else:
+                    if length:
+                        children = values[-length:]
+                        del stack[-length:]
+                        del values[-length:]
+                    else:
+                        children = []
+                    values.append(callback(children))
+                state = table[stack[-1]][name]
+                stack.append(state)
+                if token is None and state == end_state:
+                    return values[-1]
+                takes = table[state]
             pos = end
+
+
+def _passes_child_up(rule) -> bool:
+    """True when Lark's callback for ``rule`` returns its one child unchanged: an inlined rule
+    (``?name``) of one symbol that is neither spliced (``_name``) nor optional."""
+    options = rule.options
+    return (options.expand1 and not rule.alias and len(rule.expansion) == 1
+            and not rule.expansion[0].name.startswith("_") and not any(options.empty_indices))
