@@ -47,6 +47,8 @@ Point = tuple[float, float]
 
 STYLUS_RADIUS = 2.5  # mm: the 5 mm stylus of the wall and contour worlds
 ARC_STEP = math.radians(1.0)  # longest arc piece: arcs become straight pieces of at most 1 degree
+CONTOUR_RADIUS_MAX = 1000.0  # mm: the contour world's arcs, more than STYLUS_RADIUS and at most this
+INSERTION_TILT_MAX = math.radians(30.0)  # rad: the insertion world's start tilt, |tilt| below this
 
 
 class WorldError(CtlRuntimeError, BackendError):
@@ -375,9 +377,9 @@ def contour(**params: float) -> ContourWorld:
     p = _resolve_params("contour", params, "contour")
     if p["gap"] < 0:
         raise WorldError(f"contour: `gap` must be >= 0 mm, got {p['gap']:g}")
-    if not STYLUS_RADIUS < p["radius"] <= 1000.0:
+    if not STYLUS_RADIUS < p["radius"] <= CONTOUR_RADIUS_MAX:
         raise WorldError(f"contour: `radius` must be more than the stylus radius ({STYLUS_RADIUS:g} mm) "
-                         f"and at most 1000 mm, got {p['radius']:g}")
+                         f"and at most {CONTOUR_RADIUS_MAX:g} mm, got {p['radius']:g} mm")
     r, straight, margin = p["radius"], 200.0, 150.0
     y0 = p["gap"] + STYLUS_RADIUS
     pieces: list[_Piece] = []
@@ -437,8 +439,8 @@ def insertion(**params: float) -> InsertionWorld:
     for name in ("clearance", "chamfer", "gap"):
         if p[name] < 0:
             raise WorldError(f"insertion: `{name}` must be >= 0 mm, got {p[name]:g}")
-    if abs(p["tilt"]) >= math.radians(30):
-        raise WorldError(f"insertion: `tilt` must be within +-30 deg, got {math.degrees(p['tilt']):g} deg")
+    if abs(p["tilt"]) >= INSERTION_TILT_MAX:
+        raise WorldError(f"insertion: `tilt` must be within +-{math.degrees(INSERTION_TILT_MAX):g} deg, got {math.degrees(p['tilt']):g} deg")
     w, depth, ch = p["peg_width"], p["depth"], p["chamfer"]
     hw = 0.5 * (w + p["clearance"])
     mouth = p["gap"]

@@ -16,6 +16,19 @@ from .rules import (ANGLE, FORCE, LENGTH, ROBOT, ROBOT_CHOICES, ROTATIONS, TORQU
                     _world_sizes, setpoint_want)
 
 
+_ROTATION_STIFFNESS = Dim(length=1, force=1, angle=-1)  # N*mm/rad, read as 1/compliance (compiler/lower.py)
+
+
+def _unit_factor(unit: str) -> float:
+    """How many canonical units one ``unit`` is (``deg``: 0.01745 rad); 1 for a plain number."""
+    if not unit or unit == "%":
+        return 1.0
+    try:
+        return U.unit_info(unit).factor or 1.0
+    except Exception:  # a unit the registry cannot read: show the canonical number
+        return 1.0
+
+
 class _Dimensions:
     """The rules of values (dimensions, units, ranges) and of the world, robot and frames.
 
@@ -167,12 +180,14 @@ class _Dimensions:
             self.error(expr, f"{place} cannot be negative, got {shown}", code="range")
         elif want.high is not None and not _within(m, want):
             unit = f" {want.unit}" if want.unit else ""
+            scale = _unit_factor(want.unit)  # the bounds are canonical (rad); shown in the hint's unit (deg)
+            high, low = want.high / scale, (0.0 if want.low is None else want.low / scale)
             if _signed(want):
-                bounds = f"within ±{want.high:g}{unit}"
+                bounds = f"within ±{high:g}{unit}"
             else:
-                bounds = f"between {0.0 if want.low is None else want.low:g} and {want.high:g}{unit}"
+                bounds = f"between {low:g} and {high:g}{unit}"
             self.error(expr, f"{place} must be {bounds}, got {shown}",
-                       "values outside this range are not physical for a robot and make the "
+                       want.why or "values outside this range are not physical for a robot and make the "
                        "control design or the simulation meaningless", code="range")
 
     def _kwargs(self, items: tuple[ast.Kwarg, ...], table: dict[str, Want] | None, scope,
@@ -258,9 +273,30 @@ class _Dimensions:
         self._kwargs(node.params, {"omega": ROBOT["omega"], "zeta": ROBOT["zeta"]}, scope,
                      "`position_loop`", "parameter")
 
+    def _compliance(self, expr: ast.Node, rotation: bool, scope, place: str, context_hint) -> None:
+        """A compliance (mm/N, rad/(N*mm)) or, as the compiler also reads it, its stiffness
+        (`3 N/mm`, N*mm/rad): a stiffness is checked as the compliance it stands for."""
+        want = ROBOT["compliance rotation"] if rotation else ROBOT["compliance"]
+        stiffness = _ROTATION_STIFFNESS if rotation else U.STIFFNESS_LINEAR
+        compliance = want.dims[0]
+        as_stiffness = want._replace(dims=(compliance, stiffness), low=None, high=None, positive=False)
+        value = self.expect(expr, as_stiffness, scope, place, context_hint=context_hint)
+        if value is None:
+            return
+        if value.dim == stiffness:
+            if not value.magnitude > 0:
+                self.error(expr, f"{place} must be positive, got {self.source(expr)}",
+                           "a stiffness is the inverse of the compliance: force control needs a finite, "
+                           "positive one", code="range")
+                return
+            value = Value(1.0 / value.magnitude, compliance)
+            want = want._replace(why=f"a stiffness of {self.source(expr)} is a compliance of "
+                                 f"{value.magnitude:g} {want.unit}")
+        self._range(expr, want, value, place)
+
     def visit_Compliance(self, node: ast.Compliance, scope) -> None:
         if node.value is not None:
-            self.expect(node.value, ROBOT["compliance"], scope, "the compliance",
+            self._compliance(node.value, False, scope, "the compliance",
                         context_hint=lambda d: "one compliance value is for all translations; "
                         "give rotations theirs with `compliance { x: … az: … rad/(N*mm) }`"
                         if d == U.COMPLIANCE_ANGULAR else None)
@@ -275,8 +311,7 @@ class _Dimensions:
                 continue
             seen[dv.direction] = dv
             rotation = dv.direction in ROTATIONS
-            want = ROBOT["compliance rotation"] if rotation else ROBOT["compliance"]
-            self.expect(dv.value, want, scope, f"the compliance of `{dv.direction}`",
+            self._compliance(dv.value, rotation, scope, f"the compliance of `{dv.direction}`",
                         context_hint=lambda d, dv=dv, rotation=rotation: (
                             f"`{dv.direction}` is a {'rotation' if rotation else 'translation'}: "
                             f"its compliance is in {'rad/(N*mm)' if rotation else 'mm/N'}"))

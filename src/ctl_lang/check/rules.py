@@ -33,6 +33,7 @@ class Want(NamedTuple):
     percent: bool = False  # a value in % (only `speed`)
     low: Optional[float] = None  # sane range, canonical units (mm, N, s, rad), inclusive
     high: Optional[float] = None
+    why: Optional[str] = None  # the hint of a range error, when the range has a reason of its own
 
 
 # `high` bounds the magnitude of every value of a kind (a signed one within ±high): far beyond
@@ -112,15 +113,27 @@ def _world_wants() -> dict[str, dict[str, Want]]:
     The dimensions and defaults live with the worlds (:data:`ctl_lang.backends.worlds.WORLD_PARAMS`,
     which imports no physics); the checker adds only the ranges.
     """
-    from ..backends.worlds import WORLD_PARAMS
+    import math
+
+    from ..backends.worlds import CONTOUR_RADIUS_MAX, INSERTION_TILT_MAX, STYLUS_RADIUS, WORLD_PARAMS
 
     by_dim = {U.FORCE: FORCE, U.LENGTH: LENGTH, U.ANGLE: ANGLE, U.VELOCITY: VELOCITY,
               U.TIME: DURATION._replace(positive=False), U.DIMENSIONLESS: PLAIN,
               U.STIFFNESS_LINEAR: Want((U.STIFFNESS_LINEAR,), "a stiffness in N/mm", "N/mm")}
     nonnegative = {"friction", "gap", "chamfer", "disturbance_at"}
     positive = {"clearance", "peg_width", "depth", "servo_stiffness"}
+    # the limits the worlds themselves enforce when they are built (open at the ends they exclude)
+    bounds = {("contour", "radius"): {
+                  "low": math.nextafter(STYLUS_RADIUS, math.inf), "high": CONTOUR_RADIUS_MAX,
+                  "why": f"the arcs must be larger than the stylus: more than {STYLUS_RADIUS:g} mm, "
+                         f"and at most {CONTOUR_RADIUS_MAX:g} mm"},
+              ("insertion", "tilt"): {
+                  "high": math.nextafter(INSERTION_TILT_MAX, 0.0),
+                  "why": f"the peg starts tilted by less than {math.degrees(INSERTION_TILT_MAX):g} deg "
+                         "either way"}}
     return {world: {name: by_dim[spec.dim]._replace(positive=name in positive,
-                                                    nonnegative=name in nonnegative)
+                                                    nonnegative=name in nonnegative,
+                                                    **bounds.get((world, name), {}))
                     for name, spec in params.items()}
             for world, params in WORLD_PARAMS.items() if world != "file"}
 

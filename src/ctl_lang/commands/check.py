@@ -34,6 +34,7 @@ def run(args) -> int:
         # the compiler's verdicts too (unstable laws are errors; approach speed over the
         # velocity limit, contact that will be lost, ... are warnings), without running anything
         warnings = sorted(checked.warnings + compile_warnings(checked), key=lambda d: (d.line, d.col))
+        _check_world_file(checked.program, path)  # a broken TOML world: its file, line and problem
     except CtlError as exc:
         if not args.json:
             raise
@@ -47,6 +48,24 @@ def run(args) -> int:
     n = len(warnings)
     print(f"{path}: ok" + (f" ({n} warning{'s' if n != 1 else ''})" if n else ""))
     return 0
+
+
+def _check_world_file(program, path: str) -> None:
+    """Read the program's planar world file as `ctl run` will, so that a mistake in it (a TOML
+    syntax error, an unknown key, a bad value) is found by `ctl check` too; raises its WorldError,
+    which names the world file, line and column."""
+    import os
+
+    from ..backends.worlds import load_world_file
+    from ..syntax import ast
+    world = next((s for s in program.statements if isinstance(s, ast.WorldStmt)), None)
+    if world is None or world.path is None or not world.path.lower().endswith(".toml"):
+        return
+    file = world.path
+    if not os.path.isabs(file) and path not in ("<input>", "<stdin>", "-"):
+        file = os.path.join(os.path.dirname(path), file)
+    if os.path.isfile(file):  # a missing file is the compiler's error, at the `world` statement
+        load_world_file(file)
 
 
 def _print_json(ok: bool, errors: list[dict], warnings: list[dict]) -> None:

@@ -171,7 +171,7 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
         if mcap_path:
             _write_mcap(result, plan, mcap_path, backend_name, seed)
     except BackendError as exc:  # the world could not be built: point at the `world` statement
-        raise CtlRuntimeError(_at_world(checked.program, str(exc), path), source=text) from None
+        raise CtlRuntimeError(_at_world(checked.program, _world_problem(exc), path), source=text) from None
     finally:
         if bar is not None:
             bar.close()
@@ -180,6 +180,17 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
         except Exception:
             pass
     return result, plan
+
+
+def _world_problem(exc: BaseException) -> str:
+    """What a backend said when the world could not be built; a built-in world's own message
+    without the placeholder file name (``<input>: contour: …``) it carries."""
+    diagnostics = getattr(exc, "diagnostics", None)
+    if diagnostics and len(diagnostics) == 1 and not diagnostics[0].line \
+            and diagnostics[0].file in ("<input>", "<world>"):
+        d = diagnostics[0]
+        return d.message + (f" ({d.hint})" if d.hint else "")
+    return str(exc)
 
 
 def _at_world(program, message: str, path: str):

@@ -1153,8 +1153,18 @@ def _hold(robot: RobotPlan) -> str:
 
 
 def _constant(node: ast.Node) -> float:
-    """The value of a resolved constant node (0 for one that varies in time)."""
-    return float(node.value) if isinstance(node, ast.Quantity) and ex.is_constant(node) else 0.0
+    """The steady value of a resolved node: a constant's value, a `ramp`'s final one (as for a
+    setpoint, the value long after the start); 0 for one known only at run time (a `let`)."""
+    if isinstance(node, ast.Quantity) and ex.is_constant(node):
+        return float(node.value)
+
+    def no_measure(direction, quantity):
+        raise ex.DimensionError("a feedforward cannot depend on a measurement", node)
+    try:
+        value = float(ex.compile_expr(node)(1e9, no_measure))
+    except Exception:  # a `let`, or no value: nothing known before the run
+        return 0.0
+    return value if math.isfinite(value) else 0.0
 
 
 def _copy_frame(frame: FramePlan) -> FramePlan:

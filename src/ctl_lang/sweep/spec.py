@@ -230,6 +230,16 @@ def _in_range(value: float, unit: Optional[str], target: Target, where: str) -> 
         raise _usage(f"{where}: `{target.name}` must be positive")
     if target.nonnegative and canonical < 0:
         raise _usage(f"{where}: `{target.name}` must be >= 0")
+    want = target.want
+    if want is not None and getattr(want, "high", None) is not None and not want.percent:
+        from ..check.rules import _signed, _within
+        if not _within(canonical, want):
+            scale = unit_info(want.unit).factor if want.unit else 1.0
+            unit_text = f" {want.unit}" if want.unit else ""
+            low = 0.0 if want.low is None else want.low / scale
+            bounds = (f"within ±{want.high / scale:g}{unit_text}" if _signed(want)
+                      else f"between {low:g} and {want.high / scale:g}{unit_text}")
+            raise _usage(f"{where}: `{target.name}` must be {bounds}", getattr(want, "why", None))
 
 
 def _usage(message: str, hint: Optional[str] = None) -> CtlError:

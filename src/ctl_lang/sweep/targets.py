@@ -55,6 +55,7 @@ class Target:
     positive: bool = False
     nonnegative: bool = False
     component: Optional[tuple[int, int]] = None  # (index, size) of one number of a tuple parameter
+    want: Optional[object] = None  # the checker's Want of this place: its sane range (low, high)
 
     def dim_text(self) -> str:
         return self.what or " or ".join(describe(d) for d in self.dims)
@@ -113,18 +114,20 @@ def variables_of(checked) -> Variables:
             [(f"{key}.{axis}", f"{key}.{axis}", (i, size)) for i, axis in enumerate(_COMPONENTS[:size])]
         for name, target_key, component in names:
             target = Target(name, "world", target_key, want.dims, want.what, want.positive, want.nonnegative,
-                            component)
+                            component, want)
             targets[f"world.{name}"] = replace(target, name=f"world.{name}")
             targets.setdefault(name, target)  # a param of the same name wins the bare name
     for key, want in ROBOT.items():
         if key == "compliance rotation":
             continue
         name = "robot." + key.replace(" ", "_")
-        targets[name] = Target(name, "robot", key, want.dims, want.what, want.positive, want.nonnegative)
+        targets[name] = Target(name, "robot", key, want.dims, want.what, want.positive, want.nonnegative,
+                               want=want)
     for d in checked.directions:
         want = ROBOT["compliance rotation" if d in ROTATIONS else "compliance"]
         name = f"robot.compliance.{d}"
-        targets[name] = Target(name, "robot", f"compliance.{d}", want.dims, want.what, want.positive)
+        targets[name] = Target(name, "robot", f"compliance.{d}", want.dims, want.what, want.positive,
+                               want=want)
     return Variables(targets, checked.world, tuple(checked.directions))
 
 

@@ -1,0 +1,143 @@
+# test_trial_planar.py - what a new user of the planar product met (a trial from the README alone)
+"""Each test is a mistake or a documented behaviour that a user's own program ran into: the
+checker, compiler, `ctl check` and `ctl sweep` now agree with the README and with `ctl run`."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from ctl_lang import compile_program
+from ctl_lang.check import check
+from ctl_lang.errors import CtlError, CtlSemanticError
+from ctl_lang.sweep.build import build_from_text
+from ctl_lang.syntax import parse
+
+FRAME = "frame f { origin at tool  orientation fixed to tool }\n"
+MOVE = "move compliantly in f { x: velocity 0 mm/s  y: force 10 N  az: velocity 0 rad/s } until time > 1 s\n"
+
+
+def ok(text: str):
+    return check(parse(text, "t.ctl"), text, "t.ctl")
+
+
+def errors(text: str) -> list[dict]:
+    with pytest.raises(CtlSemanticError) as info:
+        ok(text)
+    return info.value.records()
+
+
+def ctl(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "ctl_lang", *map(str, args)], capture_output=True,
+                          text=True, cwd=cwd, timeout=120)
+
+
+# ---- a compliance written as a stiffness (README: `compliance 0.32 mm/N` ... also `3 N/mm`) ----
+
+def test_a_compliance_may_be_written_as_a_stiffness():
+    text = "robot { compliance 3 N/mm }\n" + FRAME + MOVE
+    ok(text)  # was: "expected a compliance in mm/N, got a stiffness (N/mm)"
+    plan = compile_program(text, "t.ctl")
+    assert plan.robot.compliance["y"] == pytest.approx(1 / 3)
+    per_direction = "robot { compliance { x: 2 N/mm  y: 0.25 mm/N  az: 5000 N*mm/rad } }\n" + FRAME + MOVE
+    ok(per_direction)
+    assert compile_program(per_direction, "t.ctl").robot.compliance["az"] == pytest.approx(2e-4)
+
+
+@pytest.mark.parametrize("value, message", [
+    ("0 N/mm", "the compliance must be positive, got 0 N/mm"),
+    ("1e9 N/mm", "the compliance must be between 1e-06 and 100 mm/N, got 1e9 N/mm"),
+    ("3 N", "expected a compliance in mm/N, got a force (N)"),
+])
+def test_a_stiffness_is_held_to_the_range_of_the_compliance_it_stands_for(value, message):
+    (record,) = errors(f"robot {{ compliance {value} }}\n")
+    assert record["message"] == message and (record["line"], record["col"]) == (1, 20)
+    assert record.get("hint")
+
+
+# ---- ranges shown in the unit the hint asks for ----------------------------------------------
+
+def test_an_angle_range_is_shown_in_degrees_not_the_radian_bound():
+    (record,) = errors("frame f { origin at tool  orientation fixed to world 1e6 deg }\n")
+    # the bound is 1e4 rad; it used to read "within ±10000 deg"
+    assert "within ±572958 deg" in record["message"]
+
+
+# ---- the world's own limits are the checker's (they were found only by `ctl run`) -------------
+
+@pytest.mark.parametrize("world, message", [
+    ("contour { radius = 2 mm }", "`radius` must be between 2.5 and 1000 mm, got 2 mm"),
+    ("contour { radius = 2.5 mm }", "`radius` must be between 2.5 and 1000 mm, got 2.5 mm"),
+    ("contour { radius = 1.5 m }", "`radius` must be between 2.5 and 1000 mm, got 1.5 m"),
+    ("insertion { tilt = 40 deg }", "`tilt` must be within ±30 deg, got 40 deg"),
+    ("insertion { tilt = -30 deg }", "`tilt` must be within ±30 deg, got -30 deg"),
+])
+def test_world_parameters_out_of_the_worlds_range_are_check_errors(world, message):
+    (record,) = errors(f"world {world}\n")
+    assert record["message"] == message and record["line"] == 1 and record["col"] > 1
+    assert record["code"] == "range" and "deg" in record["hint"] or "mm" in record["hint"]
+
+
+@pytest.mark.parametrize("world", ["contour { radius = 2.6 mm }", "contour { radius = 1000 mm }",
+                                   "insertion { tilt = 29.9 deg }"])
+def test_world_parameters_at_the_worlds_limits_are_accepted(world):
+    ok(f"world {world}\n")
+
+
+def test_ctl_check_reads_a_toml_world_file(tmp_path):
+    (tmp_path / "w.toml").write_text("[[arc]]\ncenter = [0.0, 10.0]\nradius = -5.0\nstart = 0\nend = 1\n")
+    (tmp_path / "p.ctl").write_text('world "w.toml"\n' + FRAME + MOVE)
+    done = ctl("check", "p.ctl", cwd=tmp_path)
+    assert done.returncode == 2  # was: "p.ctl: ok", and only `ctl run` said what was wrong
+    assert "w.toml:3:1: `radius` in [[arc]] #1 must be > 0, got -5 mm" in done.stderr
+    done = ctl("check", "--json", "p.ctl", cwd=tmp_path)
+    assert done.returncode == 2 and '"file": "w.toml"' in done.stdout and '"line": 3' in done.stdout
+    (tmp_path / "w.toml").write_text("[[segment]]\na = [-100.0, 5.0]\nb = [100.0, 5.0]\n")
+    assert ctl("check", "p.ctl", cwd=tmp_path).returncode == 0
+
+
+def test_a_built_in_world_that_cannot_be_built_is_reported_without_a_placeholder_file():
+    from ctl_lang.backends.worlds import WorldError, contour
+    from ctl_lang.commands.run import _world_problem
+    with pytest.raises(WorldError) as info:
+        contour(radius=2.0)
+    assert _world_problem(info.value).startswith("contour: `radius` must be more than")  # not "<input>: …"
+
+
+# ---- a ramp fed forward: the steady force error against a moving wall --------------------------
+
+def test_a_ramp_feedforward_counts_with_its_final_value():
+    head = "world wall { gap = 4 mm, velocity = 8 mm/s }\nframe f { origin at tool  orientation fixed to tool  "
+    body = "}\nmove compliantly in f { x: velocity 0 mm/s  y: force 12 N  az: velocity 0 rad/s } until time > 6 s\n"
+    errs = {}
+    for ff in ("", "feedforward y 8 mm/s", "feedforward y ramp(0 mm/s, 8 mm/s, 1 s)"):
+        plan = compile_program(head + ff + body, "t.ctl")
+        errs[ff] = plan.sequence[0].directions["y"].predictions["moving_world_force_error"]
+    assert errs[""] == pytest.approx(8 / 3.52, rel=1e-3)
+    # the run measures 0 N once the ramp is over; the compiler predicted 2.27 N
+    assert errs["feedforward y 8 mm/s"] == errs["feedforward y ramp(0 mm/s, 8 mm/s, 1 s)"] == 0
+
+
+# ---- ctl sweep: a grid value out of the checker's range is a usage error (README) ---------------
+
+CONTOUR = "world contour\n" + FRAME + MOVE
+
+
+@pytest.mark.parametrize("vary, message", [
+    ("radius=2mm,40mm", "`radius` must be between 2.5 and 1000 mm"),
+    ("robot.rate=20kHz", "`robot.rate` must be between 0.1 and 10000 Hz"),
+    ("robot.compliance.az=2rad/(N*mm)", "`robot.compliance.az` must be between 1e-10 and 1 rad/(N*mm)"),
+])
+def test_a_sweep_value_out_of_range_is_a_usage_error(vary, message):
+    with pytest.raises(CtlError) as info:  # was: a row `error, rejected` for each such value
+        build_from_text(CONTOUR, "c.ctl", [vary])
+    assert message in info.value.diagnostics[0].message
+
+
+def test_a_sweep_tilt_beyond_the_insertion_worlds_limit_is_a_usage_error():
+    with pytest.raises(CtlError) as info:
+        build_from_text("world insertion\n", "i.ctl", ["tilt=-40deg..40deg:3"])
+    assert "`tilt` must be within ±30 deg" in info.value.diagnostics[0].message
+    assert len(build_from_text("world insertion\n", "i.ctl", ["tilt=-6deg..6deg:3"]).axes[0].values) == 3
