@@ -89,6 +89,9 @@ class NullBackend:
         self._p = p = (x + v.vx * T, y + v.vy * T, z + v.vz * T)
         self._R = R = mul(exp(v.wx * T, v.wy * T, v.wz * T), self._R)  # ω in world axes
         self._tick += 1
-        angles = to_xyz(R)
+        prev = self._state.pose
+        # unwrapped next to the last tick's, as the MuJoCo world's: a turn past 180° reads 181°
+        angles = tuple(a + 2.0 * math.pi * round((b - a) / (2.0 * math.pi))
+                       for a, b in zip(to_xyz(R), (prev.ax, prev.ay, prev.az)))
         pose = Pose6(*p, *angles)
         self._state = State6(self._tick * T, pose, v, self._wrench, pose, pose, R)

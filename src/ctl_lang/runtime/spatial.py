@@ -62,6 +62,12 @@ _STATE6_FIELDS = ("t", "pose.x", "pose.y", "pose.z", "pose.ax", "pose.ay", "pose
                   "twist.vx", "twist.vy", "twist.vz", "twist.wx", "twist.wy", "twist.wz",
                   "wrench.fx", "wrench.fy", "wrench.fz", "wrench.mx", "wrench.my", "wrench.mz")
 _RECOMPUTE = 1e-3  # the frame turned this much against the tool: recompute the compliance
+_TWO_PI = 2.0 * math.pi
+
+
+def _unwrap(angle: float, previous: float) -> float:
+    """``angle`` plus the whole turns that bring it within pi of ``previous``."""
+    return angle + _TWO_PI * round((previous - angle) / _TWO_PI)
 
 
 class SpatialRunner(_Runner):
@@ -140,7 +146,7 @@ class SpatialRunner(_Runner):
         read, command, step = backend.read, backend.command, backend.step
         wd, lim, trace, ctrl_c = self.watchdog, self.limits, self.trace, self.ctrl_c
         perf = time.perf_counter
-        sqrt = math.sqrt
+        sqrt, pi = math.sqrt, math.pi
         dirs = move.directions
         for d in _DIRS:
             if d not in dirs:
@@ -182,11 +188,13 @@ class SpatialRunner(_Runner):
         # the rotations that turn a tracked frame: those in velocity or tracking mode
         turns = [modes[i] in ("velocity", "track") for i in (3, 4, 5)]
         Rtf = None
+        tf_prev = None  # the frame's angles at the last tick, to unwrap them as the tool's are
         if tracked and carry.frame == frame.name and carry.frame_az is not None:
-            Rtf = carry.frame_az  # spatial: the carried rotation matrix
+            Rtf, tf_prev = carry.frame_az  # spatial: the carried rotation matrix and its angles
         if frame.orientation == "world":
             angles = frame.angle if isinstance(frame.angle, tuple) else (0.0, 0.0, float(frame.angle or 0.0))
             Rtf = from_xyz(*angles)
+            tf_prev = tuple(angles)
         fmax2, tmax, vmax2 = lim.force2, lim.torque, lim.velocity2
         tmax2 = tmax * tmax
         delay, pending = self.delay, carry.pending
@@ -237,6 +245,8 @@ class SpatialRunner(_Runner):
                 self._current = (index, move, t0)
                 if Rtf is None:
                     Rtf = R
+                if tf_prev is None:  # a new frame: aligned with the tool, whose angles are unwrapped
+                    tf_prev = (pax, pay, paz)
                 lp = (px, py, pz)
                 lo = lp if origin_tool else o0
             if t > t_limit:
@@ -373,7 +383,15 @@ class SpatialRunner(_Runner):
                 raise Fault(fault.kind, fault.message) from None
             except Exception as exc:
                 raise Fault("backend error", f"the backend failed in command(): {_describe(exc)}") from None
-            tf_angles = to_xyz(Rtf)
+            a0, a1, a2 = to_xyz(Rtf)  # within ±pi: unwrapped next to the last tick's (a turn past
+            q0, q1, q2 = tf_prev      # 180° reads 181°, not -179°, as the tool's pose does)
+            if a0 - q0 > pi or q0 - a0 > pi:
+                a0 = _unwrap(a0, q0)
+            if a1 - q1 > pi or q1 - a1 > pi:
+                a1 = _unwrap(a1, q1)
+            if a2 - q2 > pi or q2 - a2 > pi:
+                a2 = _unwrap(a2, q2)
+            tf_angles = tf_prev = (a0, a1, a2)
             if turning and (fwx or fwy or fwz):
                 Rtf = mul(Rtf, exp(T * fwx, T * fwy, T * fwz))
                 if not ticks & 255:
@@ -414,7 +432,7 @@ class SpatialRunner(_Runner):
         message = u_line.message if outcome == "fail" else None
         trace.mark(f"{outcome}@{u_line.line}")
         carry.frame = frame.name
-        carry.frame_az = Rtf if tracked else None
+        carry.frame_az = (Rtf, tf_prev) if tracked else None
         carry.laws = dict(self._laws)
         self._current = None
         result = self._result(index, move, t0, fired, outcome, message)
