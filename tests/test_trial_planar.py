@@ -141,3 +141,50 @@ def test_a_sweep_tilt_beyond_the_insertion_worlds_limit_is_a_usage_error():
         build_from_text("world insertion\n", "i.ctl", ["tilt=-40deg..40deg:3"])
     assert "`tilt` must be within ±30 deg" in info.value.diagnostics[0].message
     assert len(build_from_text("world insertion\n", "i.ctl", ["tilt=-6deg..6deg:3"]).axes[0].values) == 3
+
+
+# ---- -p overrides are checked where the param goes (they skipped every range) ------------------
+
+PARAMS = ("param r = 50 Hz\nparam g = 6 mm\nparam t0 = 2 deg\n"
+          "robot { rate r }\nworld wall { gap = g }\n" + FRAME + MOVE)
+
+
+@pytest.mark.parametrize("override, message", [
+    ({"r": "1e6 Hz"}, "the control rate must be between 0.1 and 10000 Hz, got r (from -p r=1e6 Hz)"),
+    ({"g": "-5mm"}, "`gap` cannot be negative, got g (from -p g=-5mm)"),
+])
+def test_a_param_override_is_held_to_the_range_of_its_places(override, message):
+    with pytest.raises(CtlSemanticError) as info:  # compiled (and ran) before
+        compile_program(PARAMS, "t.ctl", override)
+    (record,) = info.value.records()
+    assert record["message"] == message and record["line"] in (4, 5) and record["col"] > 1
+
+
+def test_a_param_override_reaches_a_worlds_limit_before_the_world_is_built():
+    text = "param t0 = 2 deg\nworld insertion { tilt = t0 }\n"
+    with pytest.raises(CtlSemanticError) as info:  # was "1:1: insertion: … +-30 deg" from ctl run
+        compile_program(text, "t.ctl", {"t0": "45 deg"})
+    assert info.value.records()[0]["message"] == "`tilt` must be within ±30 deg, got t0 (from -p t0=45 deg)"
+    assert compile_program(text, "t.ctl", {"t0": "3 deg"}).world.params["tilt"] == pytest.approx(0.05236, rel=1e-3)
+
+
+def test_a_misspelt_override_lists_the_task_arguments():
+    text = FRAME + "task go(v = 10 mm/s) { " + MOVE.replace("x: velocity 0 mm/s", "x: velocity v") + "}\nrun go\n"
+    with pytest.raises(CtlSemanticError) as info:
+        compile_program(text, "t.ctl", {"spead": "20 mm/s"})
+    assert info.value.records()[0]["hint"] == "the task arguments are v"  # was "this program has no params"
+
+
+# ---- a `let` in an `until` line is shown as a person reads it -------------------------------------
+
+def test_a_let_value_in_the_fired_condition_is_short():
+    from ctl_lang import execute
+    from ctl_lang.backends.pymunk_world import PymunkBackend
+    text = ("world wall { gap = 20 mm }\n" + FRAME + "move to tool (0 mm, 3.3333333 mm) at 10 mm/s\n"
+            "let p = y position\n"
+            "move compliantly in f { x: velocity 0 mm/s  y: velocity 5 mm/s  az: velocity 0 rad/s }"
+            " until y position > p + 1 mm\n")
+    result = execute(compile_program(text, "t.ctl"), PymunkBackend())
+    fired = result.moves[-1].fired_text
+    # was "y position > 3.3333333017461424 mm + 1 mm" (the float's repr)
+    assert fired.startswith("y position > 3.3") and fired.endswith(" mm + 1 mm") and len(fired) <= 30

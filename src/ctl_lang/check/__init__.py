@@ -56,9 +56,13 @@ class _Checker(_Names, _Dimensions, _Moves, _Flow):
 
 
 def check(program: ast.Program, text: str = "", path: str = "<input>", *,
-          space: str | None = None) -> Checked:
-    """Check ``program``; return it with its warnings or raise every error at once."""
+          space: str | None = None, overrides: dict[str, str] | None = None) -> Checked:
+    """Check ``program``; return it with its warnings or raise every error at once.
+
+    ``overrides``: ``-p name=value`` texts; a param given one is checked with that value in every
+    place it reaches (a range, a world's limit), as if the program had been written with it."""
     checker = _Checker(program, text, path, space)
+    checker.overrides = dict(overrides or {})
     try:
         checker.run()
     except RecursionError:

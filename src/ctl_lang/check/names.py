@@ -39,6 +39,7 @@ class _Names:
         self.arg_dims: dict[tuple[str, str], Dim] = {}
         self.param_lines: dict[str, int] = {}
         self.let_lines: dict[str, list[int]] = {}  # every `let` of the program, by name
+        self.overrides: dict[str, str] = {}  # -p name=value: a param's value as given (check())
 
     def _where(self, where) -> tuple[int, int, int | None]:
         if isinstance(where, tuple):
@@ -191,9 +192,26 @@ class _Names:
             dim = self.dim_of(node.value, self.params)
             if dim is not None:
                 value = self._value(node.value, self.params)
+        if value is not None and node.name in self.overrides:
+            value = self._overridden(node.name, value)
         self.params[node.name] = _Sym(dim, value, node.span.line, "param")
         if value is not None:
             self.param_values[node.name] = value
+
+    def _overridden(self, name: str, written: Value) -> Value:
+        """The value ``-p name=…`` gives a param, when it is one of the same kind; else the
+        written one (the compiler then says what is wrong with the override)."""
+        from ..expr import evaluate
+        from ..syntax import parse
+        try:
+            statements = parse(f"param __p = {self.overrides[name]}", "<command line>").statements
+            known = {n: sym.value for n, sym in self.params.items() if sym.value is not None}
+            given = evaluate(statements[0].value, known)
+        except Exception:  # not a value: the compiler reports it, naming the -p
+            return written
+        if given.dim != written.dim or given.percent != written.percent:
+            return written
+        return given
 
     def _shadows_measurement(self, node: ast.Node, kind: str, pattern: str | None) -> None:
         name = node.name

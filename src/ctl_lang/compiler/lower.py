@@ -67,6 +67,12 @@ def lower(checked, overrides: dict[str, str] | None = None, task: str | None = N
     defaults; what the program's `robot` block writes still wins (docs/backends.md).
     Raises :class:`CtlSemanticError` (all problems at once) for unstable designs and bad values.
     """
+    params = getattr(checked, "params", None) or {}
+    if overrides and any(name in params for name in overrides) and getattr(checked, "program", None):
+        # a param's -p value goes where the param goes: check those places (ranges, a world's
+        # limits, the robot's) with it, as if the program had been written with that value
+        from ..check import check
+        check(checked.program, checked.text, checked.path, overrides=overrides)
     return Lowerer(checked, overrides or {}, task, robot_model).run()
 
 
@@ -280,8 +286,11 @@ class Lowerer:
         for name in self._parsed_overrides:
             if name not in known:
                 close = difflib.get_close_matches(name, sorted(known), n=1)
+                names = [f"the params are {', '.join(sorted(self.params))}"] if self.params else []
+                if task_args:
+                    names.append(f"the task arguments are {', '.join(sorted(task_args))}")
                 hint = f"did you mean `{close[0]}`?" if close else (
-                    "the params are " + ", ".join(sorted(self.params)) if self.params else "this program has no params")
+                    "; ".join(names) if names else "this program has no params or task arguments")
                 raise CtlSemanticError(Diagnostic(f"-p {name}: no param or task argument named `{name}`",
                                                   file="<command line>", hint=hint))
 

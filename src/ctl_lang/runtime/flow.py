@@ -146,7 +146,7 @@ def _bind(node, env: dict):
     if isinstance(node, ast.Name):
         if node.id in env:
             value, unit = env[node.id]
-            return ast.Quantity(value, unit, repr(value), node.span)
+            return ast.Quantity(value, unit, f"{value:.6g}", node.span)  # text: what a person reads
         return node
     if isinstance(node, ast.BinOp):
         return ast.BinOp(node.op, _bind(node.left, env), _bind(node.right, env), node.span)
