@@ -52,3 +52,93 @@ def test_a_tracked_frame_turning_past_180_deg_is_unwrapped_in_the_trace_like_the
     assert np.max(np.abs(np.diff(tf_az))) < 0.05  # 0.03 rad a tick, no jump of 2 pi
     assert tf_az[-1] == pytest.approx(az[-1], abs=1e-6)
     assert tf_az[-1] == pytest.approx(3.0 * 3.0, rel=0.02)
+
+
+# ---- the checker and the compiler: spatial mistakes said where they are --------------------
+
+def ctl(capsys, *args) -> tuple[int, str, str]:
+    from ctl_lang.cli import main
+    rc = main([str(a) for a in args])
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+PRESS = move({"z": "force 5 N"}, until="time > 0.2 s")
+
+
+def test_an_mjcf_world_with_parameters_is_a_check_error_at_the_parameter(tmp_path, capsys):
+    # `ctl check` said ok; `ctl run` then refused the world at 1:1 ("an MJCF world takes no parameters")
+    (tmp_path / "bench.xml").write_text("<mujoco><worldbody><geom type='box' size='.1 .1 .01' "
+                                        "pos='0 0 .02'/></worldbody></mujoco>")
+    path = tmp_path / "p.ctl"
+    path.write_text('world "bench.xml" { gap = 3 mm }\n' + ROBOT
+                    + "frame f { origin at tool  orientation fixed to tool }\n" + PRESS)
+    rc, _, err = ctl(capsys, "check", path)
+    assert rc == 2
+    assert err.startswith(f"{path}:1:21: an MJCF world takes no parameters, got `gap`"), err
+    assert "hint: its workpieces, their poses and their friction are in the file itself" in err
+
+
+def test_an_xml_error_in_a_world_file_counts_columns_from_one(tmp_path, capsys):
+    # expat's columns count from 0: `<geom …>` left open was reported at "line 4, column 4"
+    (tmp_path / "bench.xml").write_text("<mujoco>\n  <worldbody>\n    <geom type='box'>\n  </worldbody>\n</mujoco>\n")
+    path = tmp_path / "p.ctl"
+    path.write_text('world "bench.xml"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n" + PRESS)
+    rc, _, err = ctl(capsys, "check", path)
+    assert rc == 2
+    assert err.startswith(f"{path}:1:1: world file bench.xml is not well-formed XML: mismatched tag "
+                          "at line 4, column 5"), err  # `</worldbody>`'s name starts at column 5
+
+
+def test_a_world_file_read_as_planar_says_how_its_space_is_told(tmp_path, capsys):
+    (tmp_path / "bench.mjcf").write_text("<mujoco><worldbody/></mujoco>")
+    path = tmp_path / "p.ctl"
+    path.write_text('world "bench.mjcf"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n" + PRESS)
+    rc, _, err = ctl(capsys, "check", path)
+    assert rc == 2
+    assert "a world file is spatial when it is MJCF, named `….xml`" in err, err
+
+
+def test_mujoco_refusing_a_world_file_is_said_on_one_line(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    (tmp_path / "bench.xml").write_text("<mujoco>\n  <worldbody>\n\n    <geom type='boxx' size='.1 .1 .01'/>\n"
+                                        "  </worldbody>\n</mujoco>\n")
+    path = tmp_path / "p.ctl"
+    path.write_text('world "bench.xml"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n" + PRESS)
+    rc, _, err = ctl(capsys, "run", path, "--trace", tmp_path / "t.csv")
+    assert rc == 2
+    first = err.splitlines()[0]  # MuJoCo's own message had a line break and a blank line in it
+    assert first.startswith(f"{path}:1:1: bench.xml: MuJoCo cannot build the world: "), err
+    assert "invalid keyword: 'boxx'; Element 'geom', line 4" in first, err
+    assert err.splitlines()[1].strip() == 'world "bench.xml"', err
+
+
+def test_tracking_about_the_axis_of_the_motion_is_warned(capsys, tmp_path):
+    # `ax` tracks from `y` and `z`; moving along `x` with `y` at 0 gives it no direction, but
+    # the warning looked at every translation (x moves), so none came
+    text = ("world wall3d\n" + ROBOT + "frame f { origin at tool  orientation tracked }\n"
+            + move({"x": "velocity 10 mm/s", "z": "force 5 N", "ax": "track on velocity", "ay": "force 0 N*mm"}))
+    plan = compile_program(text, "t.ctl")
+    messages = [w.message for m in plan.sequence for w in m.warnings]
+    assert any(m.startswith("`ax` tracks on velocity from `y`, the velocity direction perpendicular to its "
+                            "axis, but `y` is zero") for m in messages), messages
+    # with `y` moving there is nothing to say
+    text = text.replace("y: velocity 0 mm/s", "y: velocity 10 mm/s")
+    plan = compile_program(text, "t.ctl")
+    assert not any("tracks on velocity" in w.message for m in plan.sequence for w in m.warnings)
+
+
+def test_the_arm_gets_the_tick_by_tick_contour_prediction_of_the_ideal_robot(capsys):
+    # `arm ur5e` was given eq. 25 alone (0.471 N) while the arm measures 0.545 / 0.535 N, as
+    # the ideal robot does (README "On an arm"); now both get the model's +0.546 / -0.535 N
+    from pathlib import Path
+    programs = Path(__file__).resolve().parents[1] / "programs"
+    point = compile_program((programs / "contour3d.ctl").read_text(), "contour3d.ctl")
+    arm = compile_program((programs / "contour3d_arm.ctl").read_text(), "contour3d_arm.ctl")
+    assert arm.robot.arm == "ur5e" and point.robot.arm == "point"
+    a, p = arm.sequence[1].predictions["contour"], point.sequence[1].predictions["contour"]
+    assert a["force_error_convex"] == pytest.approx(p["force_error_convex"]) == pytest.approx(0.5455, abs=1e-3)
+    assert a["force_error_concave"] == pytest.approx(p["force_error_concave"]) == pytest.approx(-0.5354, abs=1e-3)
+    rc, out, _ = ctl(capsys, "compile", programs / "contour3d_arm.ctl")
+    assert rc == 0
+    assert "-0.5354 N concave" in out and "modelled with the ideal robot's loop" in out, out

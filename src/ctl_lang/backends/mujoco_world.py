@@ -353,7 +353,8 @@ class MujocoBackend:
             self.model = mujoco.MjModel.from_xml_string(xml)
         except ValueError as exc:
             where = f"{self.scene.name}: " if self.scene.user_root is not None else ""
-            raise BackendError(f"{where}MuJoCo cannot build the world: {exc}") from None
+            said = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())  # one line
+            raise BackendError(f"{where}MuJoCo cannot build the world: {said}") from None
         self.data = mujoco.MjData(self.model)
         self._index()
         self._rng = np.random.default_rng(options.seed)

@@ -250,6 +250,15 @@ class _Dimensions:
                     self.dim_of(item, scope)
             return
         table = WORLDS[node.name] if node.path is None else None
+        if node.path is not None and node.path.lower().endswith(".xml"):
+            # an MJCF world takes none (the backend refuses them): said here, at the parameter
+            for kw in node.params:
+                self.error(kw, f"an MJCF world takes no parameters, got `{kw.name}`",
+                           "its workpieces, their poses and their friction are in the file itself",
+                           code="unknown-name")
+                for item in (kw.value.items if isinstance(kw.value, ast.Tuple) else (kw.value,)):
+                    self.dim_of(item, scope)
+            return
         if node.path is not None and node.path.lower().endswith(".toml"):
             # a world file takes what every world takes; its geometry (an arc's radius too) is
             # in the file, where the compiler reads it

@@ -19,13 +19,20 @@ class _Moves:
     A part of :class:`ctl_lang.check._Checker`, which mixes the four together.
     """
 
+    def _file_space(self) -> str:
+        """For a world file, how its space is told (``bench.mjcf`` is read as planar)."""
+        world = str(self.world or "")
+        if "." not in world and "/" not in world:
+            return ""
+        return "; a world file is spatial when it is MJCF, named `….xml`, and planar otherwise (TOML)"
+
     def _known_direction(self, where, direction: str) -> bool:
         if direction in self.directions:
             return True
         space = ", ".join(self.directions)
         if direction in SPACES["spatial"]:
             self.error(where, f"direction `{direction}` is not in the {self.space} space",
-                       f"the world `{self.world}` is {self.space}: its directions are {space}",
+                       f"the world `{self.world}` is {self.space}: its directions are {space}" + self._file_space(),
                        code="unknown-direction")
         else:
             self.error(where, f"unknown direction `{direction}`",
@@ -174,7 +181,8 @@ class _Moves:
             space = ", ".join(self.directions)
             if m.direction in SPACES["spatial"]:
                 raise DimensionError(f"direction `{m.direction}` is not in the {self.space} space", m,
-                                     f"the world `{self.world}` is {self.space}: its directions are {space}")
+                                     f"the world `{self.world}` is {self.space}: its directions are {space}"
+                                     + self._file_space())
             raise DimensionError(f"unknown direction `{m.direction}`", m,
                                  _suggest(m.direction, self.directions, f"the directions are {space}"))
         return measure_dim(m.direction, m.quantity)

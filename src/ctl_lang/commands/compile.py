@@ -129,8 +129,10 @@ def _contour_line(contour: dict) -> str:
     if contour.get("force_error_concave") is not None:
         kinds.append(f"{_g(contour['force_error_concave'])} N concave")
     verdict = "contact is LOST" if contour["contact_lost"] else "contact is kept"
+    model = ("the ideal robot's loop, which the arm's joint servos follow" if contour.get("modelled_as")
+             else "the world's loop")
     return (f"  contour: {where} the force error is {', '.join(kinds)}, peak {_g(contour['peak_force_error'])} N "
-            f"(modelled with the world's loop; eq. 25: {eq25}); {verdict}")
+            f"(modelled with {model}; eq. 25: {eq25}); {verdict}")
 
 
 def _coupled(matrix) -> bool:

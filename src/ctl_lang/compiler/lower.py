@@ -336,8 +336,9 @@ class Lowerer:
         import xml.etree.ElementTree as ElementTree
         try:
             root = ElementTree.parse(self._world_file(path)).getroot()
-        except ElementTree.ParseError as exc:
-            return f"is not well-formed XML ({exc})"
+        except ElementTree.ParseError as exc:  # expat counts columns from 0; messages from 1
+            line, col = exc.position
+            return f"is not well-formed XML: {str(exc).split(': line ')[0]} at line {line}, column {col + 1}"
         except (OSError, ValueError) as exc:
             return f"cannot be read ({type(exc).__name__})"
         if root.tag != "mujoco":
@@ -1010,6 +1011,16 @@ class Lowerer:
                     source, f"`{name}` tracks on velocity, but every velocity direction of this move is zero: "
                             "the direction of motion, and so the tracking estimate, is undefined",
                     "give a velocity direction a nonzero setpoint, or `track on force`"))
+            elif (d.mode == "track" and d.source == "velocity"
+                  and not any(v.name in PERPENDICULAR.get(name, ()) for v in moving)):
+                # six directions: it tracks from the translations perpendicular to its axis only;
+                # a motion along its axis gives it no direction (`ax` with `x` moving, `y` at 0)
+                tangent = next((v.name for v in velocity_dirs if v.name in PERPENDICULAR.get(name, ())), None)
+                warnings.append(self._warning(
+                    source, f"`{name}` tracks on velocity from `{tangent}`, the velocity direction perpendicular "
+                            f"to its axis, but `{tangent}` is zero: the moving directions lie along the axis, so "
+                            "the tracking estimate is undefined",
+                    f"give `{tangent}` a nonzero setpoint, track about another axis, or `track on force`"))
         self._contour_prediction(move, written, warnings)
         if node.until is None and node.span.line not in self._checker_warning_lines:
             warnings.append(self._warning(node, "this move has no `until`: it never ends",
@@ -1104,8 +1115,10 @@ class Lowerer:
             speed, radius, f.K_vx, tr.K_vx, self.robot.omega, self.robot.zeta)
         modelled = None
         # the planar worlds and the ideal spatial robot (the same loop in the plane of the edge);
-        # an arm's own dynamics are not in the model
-        if ((self.space == "planar" or self.robot.arm == "point") and f.name == "y" and tr.name == "az"
+        # an arm's joint servos are h(s) too and its setpoint is held as the ideal robot's, so
+        # the model holds for it (measured on the UR5e within 0.001 N of `arm point`), though
+        # its own dynamics are not in it
+        if (f.name == "y" and tr.name == "az"
                 and f.law is not None
                 and tr.law is not None and f_d):
             modelled = self._contour_model(f, tr, speed, abs(f_d), arcs)
@@ -1120,6 +1133,8 @@ class Lowerer:
             concave = [p.mean for p in on_arcs if not p.convex]
             peak = max(p.peak for p in modelled)
             lost = min(p.min_force for p in modelled) <= 0.0
+            if self.space == "spatial" and self.robot.arm != "point":
+                arc["modelled_as"] = "arm point"  # the ideal robot's loop stands for the arm's
             arc.update(pieces=pieces, force_error_convex=round(max(convex), 4) if convex else None,
                        force_error_concave=round(min(concave), 4) if concave else None,
                        peak_force_error=round(peak, 4), contact_lost=lost, stylus_radius=arcs[2])
