@@ -188,3 +188,16 @@ def test_a_let_value_in_the_fired_condition_is_short():
     fired = result.moves[-1].fired_text
     # was "y position > 3.3333333017461424 mm + 1 mm" (the float's repr)
     assert fired.startswith("y position > 3.3") and fired.endswith(" mm + 1 mm") and len(fired) <= 30
+
+
+# ---- ctl compile of a setpoint that uses a `let` (README: a let may be used in setpoints) ---------
+
+def test_ctl_compile_prints_a_setpoint_that_uses_a_let(tmp_path):
+    (tmp_path / "p.ctl").write_text(
+        "world wall { gap = 3 mm }\n" + FRAME + MOVE + "let f0 = y force\n"
+        "move compliantly in f { x: velocity 0 mm/s  y: force ramp(f0, 3 * f0, 1 s)  az: velocity 0 rad/s }"
+        " until time > 1 s\n"
+        "move compliantly in f { x: velocity 0 mm/s  y: force max(5 N, f0)  az: velocity 0 rad/s } until time > 1 s\n")
+    done = ctl("compile", "p.ctl", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr  # was exit 4: "internal error: TypeError: unsupported format string"
+    assert "ramp(f0, 3 * f0, 1 s)" in done.stdout and "max(5 N, f0)" in done.stdout

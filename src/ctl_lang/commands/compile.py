@@ -74,11 +74,10 @@ def _kvx(d) -> str:
 def _setpoint(d) -> str:
     if d.mode == "track":
         return f"on {d.source}"
-    text = f"{_g(d.setpoint)} {d.setpoint_unit}"
-    if d.setpoint_expr is not None:
+    if d.setpoint_expr is not None:  # a ramp, or a `let` (no number before the run: setpoint None)
         from ..syntax.printer import expr_text
-        text = expr_text(d.setpoint_expr)
-    return text
+        return expr_text(d.setpoint_expr)
+    return f"{_g(d.setpoint)} {d.setpoint_unit}"
 
 
 def _predictions(d) -> str:
