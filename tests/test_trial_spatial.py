@@ -142,3 +142,27 @@ def test_the_arm_gets_the_tick_by_tick_contour_prediction_of_the_ideal_robot(cap
     rc, out, _ = ctl(capsys, "compile", programs / "contour3d_arm.ctl")
     assert rc == 0
     assert "-0.5354 N concave" in out and "modelled with the ideal robot's loop" in out, out
+
+
+# ---- ctl compile and --plot of spatial runs ------------------------------------------------
+
+def test_compile_shows_move_to_angles_in_deg(capsys, tmp_path):
+    # was `move to world (20 mm, -10 mm, 3 mm, 0.0349065850399 rad, …)`
+    path = tmp_path / "p.ctl"
+    path.write_text("world wall3d\nmove to world (20 mm, -10 mm, 3 mm, 2 deg, -3 deg, 15 deg) at 20 mm/s\n")
+    rc, out, _ = ctl(capsys, "compile", path)
+    assert rc == 0
+    assert "move to world (20 mm, -10 mm, 3 mm, 2 deg, -3 deg, 15 deg) at 20 mm/s" in out, out
+
+
+def test_the_spatial_plot_draws_a_path_along_y_from_its_side(tmp_path):
+    pytest.importorskip("matplotlib")
+    from ctl_lang.runtime.plot3d import plot_spatial_run, side_axis
+    text = ("world wall3d\n" + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n"
+            + move({"y": "velocity 20 mm/s", "z": "velocity 5 mm/s"}, until="time > 0.5 s"))
+    result = run_null(text)
+    tr = result.trace
+    assert side_axis(tr, None) == "y"             # was always x: the path a vertical line
+    assert side_axis(tr, [[(0, 0), (1, 1)]]) == "x"  # a workpiece's x–z section keeps x
+    out = plot_spatial_run(result, str(tmp_path / "run.png"), compile_program(text, "t.ctl"))
+    assert out.endswith("run.png") and (tmp_path / "run.png").stat().st_size > 10_000

@@ -115,6 +115,15 @@ def _predictions(d) -> str:
     return ", ".join(parts) or "-"
 
 
+def _target_value(node, text: str) -> str:
+    """A `move to` value as the program wrote its kind: an angle in deg (resolved, it is rad)."""
+    from ..syntax import ast
+    if isinstance(node, ast.Quantity) and node.unit == "rad":
+        import math
+        return f"{_g(math.degrees(node.value))} deg"
+    return text
+
+
 def _contour_line(contour: dict) -> str:
     """The contour prediction: the tick-by-tick model where there is one, else eq. (25)."""
     where = f"on arcs of r = {_g(contour['radius'])} mm at {_g(contour['tangential_speed'])} mm/s"
@@ -232,7 +241,7 @@ def format_plan(plan) -> str:
                      f"origin at {move.frame.origin}, orientation {move.frame.orientation})")
         target = getattr(move, "target", None)
         if target is not None:  # `move to`: the directions follow the speed profile (runtime/moveto.py)
-            values = ", ".join(target.to_json()["values"])
+            values = ", ".join(_target_value(v, text) for v, text in zip(target.values, target.to_json()["values"]))
             lines.append(f"  move to {target.frame} ({values}) at {_g(target.speed)} mm/s: every direction in "
                          "velocity mode along a smooth speed profile")
         else:

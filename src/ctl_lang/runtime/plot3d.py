@@ -3,9 +3,10 @@
 
 Five panels, time on the x axis of all but the first:
 
-* the path of the tool tip in two views — from above (x–y) and from the side (x–z) — with the
-  workpiece outline when the backend describes one (``backend.geometry()``: polylines in mm of
-  the tool's start frame, keyed ``"top"``/``"side"``), and each move's end marked;
+* the path of the tool tip in two views — from above (x–y) and from the side (x–z; y–z for a
+  path along y with no workpiece section to draw) — with the workpiece outline when the
+  backend describes one (``backend.geometry()``: polylines in mm of the tool's start frame,
+  keyed ``"top"``/``"side"``), and each move's end marked;
 * the measured force in the task frame (``fx fy fz``) with the setpoint of each force direction
   dashed;
 * the measured moments in the task frame (``mx my mz``), setpoints dashed;
@@ -54,7 +55,7 @@ def plot_spatial_run(result, path: str, plan=None, *, backend=None, title: Optio
         except Exception:  # a picture must not fail on a backend's description
             geometry = {}
     _draw_view(top, tr, "x", "y", geometry.get("top"), result, "from above")
-    _draw_view(side, tr, "x", "z", geometry.get("side"), result, "from the side")
+    _draw_view(side, tr, side_axis(tr, geometry.get("side")), "z", geometry.get("side"), result, "from the side")
     translations, rotations = SPATIAL.translations, SPATIAL.rotations
     _draw_components(forces, tr, t, tuple(map(SPATIAL.wrench_column, translations)), translations,
                      "force in the task frame, N", plan)
@@ -87,6 +88,14 @@ def plot_spatial_run(result, path: str, plan=None, *, backend=None, title: Optio
     fig.savefig(out, dpi=90)
     plt.close(fig)
     return out
+
+
+def side_axis(tr, outline) -> str:
+    """The horizontal axis of the side view: ``x``, or ``y`` for a path mostly along y when
+    there is no workpiece section to draw (a built-in world's is an x–z section)."""
+    if outline or not len(tr["t"]):
+        return "x"
+    return "y" if float(np.ptp(tr["y"])) > float(np.ptp(tr["x"])) else "x"
 
 
 def _draw_view(ax, tr, a: str, b: str, outline, result, label: str) -> None:
