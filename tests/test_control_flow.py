@@ -501,7 +501,7 @@ def test_ctl_compile_text_shows_the_flow_and_the_move_to():
     shown = format_plan(compile_program(text, "insert_retry.ctl"))
     assert ("flow: retry 3 times [run push [move 1]] on fail [move 2]; let seated = y position; "
             "if seated < 40 mm [move 3]") in shown
-    assert "move to tool (0 mm, -2 mm, 0 rad) at 20 mm/s: every direction in velocity mode" in shown
+    assert "move to tool (0 mm, -2 mm, 0 deg) at 20 mm/s: every direction in velocity mode" in shown
 
 
 @pytest.mark.parametrize("name", ["contour.ctl", "insertion.ctl", "wall_approach.ctl", "press_ramp.ctl",
