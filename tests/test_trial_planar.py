@@ -150,8 +150,8 @@ PARAMS = ("param r = 50 Hz\nparam g = 6 mm\nparam t0 = 2 deg\n"
 
 
 @pytest.mark.parametrize("override, message", [
-    ({"r": "1e6 Hz"}, "the control rate must be between 0.1 and 10000 Hz, got r (from -p r=1e6 Hz)"),
-    ({"g": "-5mm"}, "`gap` cannot be negative, got g (from -p g=-5mm)"),
+    ({"r": "1e6 Hz"}, "the control rate must be between 0.1 and 10000 Hz, got r (r = 1e6 Hz from the command line)"),
+    ({"g": "-5mm"}, "`gap` cannot be negative, got g (g = -5mm from the command line)"),
 ])
 def test_a_param_override_is_held_to_the_range_of_its_places(override, message):
     with pytest.raises(CtlSemanticError) as info:  # compiled (and ran) before
@@ -164,7 +164,7 @@ def test_a_param_override_reaches_a_worlds_limit_before_the_world_is_built():
     text = "param t0 = 2 deg\nworld insertion { tilt = t0 }\n"
     with pytest.raises(CtlSemanticError) as info:  # was "1:1: insertion: … +-30 deg" from ctl run
         compile_program(text, "t.ctl", {"t0": "45 deg"})
-    assert info.value.records()[0]["message"] == "`tilt` must be within ±30 deg, got t0 (from -p t0=45 deg)"
+    assert info.value.records()[0]["message"] == "`tilt` must be within ±30 deg, got t0 (t0 = 45 deg from the command line)"
     assert compile_program(text, "t.ctl", {"t0": "3 deg"}).world.params["tilt"] == pytest.approx(0.05236, rel=1e-3)
 
 
@@ -201,3 +201,12 @@ def test_ctl_compile_prints_a_setpoint_that_uses_a_let(tmp_path):
     done = ctl("compile", "p.ctl", cwd=tmp_path)
     assert done.returncode == 0, done.stderr  # was exit 4: "internal error: TypeError: unsupported format string"
     assert "ramp(f0, 3 * f0, 1 s)" in done.stdout and "max(5 N, f0)" in done.stdout
+
+
+def test_a_sweep_value_of_a_param_out_of_range_where_it_is_used_is_a_usage_error():
+    text = "param g = 6 mm\nworld wall { gap = g }\n" + FRAME + MOVE
+    with pytest.raises(CtlError) as info:  # was: a row `error, rejected`
+        build_from_text(text, "p.ctl", ["g=-5mm,6mm"])
+    message = info.value.diagnostics[0].message
+    assert message.startswith("--vary g=-5mm,6mm: p.ctl:2:20: `gap` cannot be negative")
+    assert len(build_from_text(text, "p.ctl", ["g=4mm..16mm:3"]).axes[0].values) == 3

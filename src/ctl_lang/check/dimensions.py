@@ -170,10 +170,10 @@ class _Dimensions:
     def _range(self, expr, want: Want, value: Value, place: str) -> None:
         m = value.magnitude
         shown = self.source(expr)
-        given = [f"-p {n.id}={self.overrides[n.id]}" for n in ast.walk(expr)
+        given = [f"{n.id} = {self.overrides[n.id]}" for n in ast.walk(expr)
                  if isinstance(n, ast.Name) and n.id in getattr(self, "overrides", {})]
-        if given:  # the value came from the command line
-            shown += f" (from {', '.join(dict.fromkeys(given))})"
+        if given:  # the value came from the command line (-p, --vary)
+            shown += f" ({', '.join(dict.fromkeys(given))} from the command line)"
         if want.percent:
             if not (0 < m <= 1.0):
                 self.error(expr, f"{place} must be more than 0 % and at most 100 %, got {shown}",

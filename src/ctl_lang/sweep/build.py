@@ -52,6 +52,9 @@ def build_from_text(text: str, path: str, vary: Sequence[str] = (), sample: Sequ
                                       file=USAGE_FILE, hint="give each parameter once"))
         seen[key] = given.text
     targets = {g.target.name: (g.target, g.unit) for g in [*axes, *samples]}
+    for axis in axes:  # a param's grid values, in every place the param reaches (a world's gap ...)
+        if axis.target.kind == "param":
+            _param_values_in_range(checked, axis)
     if backend is None:  # the built-in simulator of the program's space, as ctl run picks it
         from ..backends.base import simulator_for
         backend = simulator_for(getattr(checked, "space", None))
@@ -59,6 +62,22 @@ def build_from_text(text: str, path: str, vary: Sequence[str] = (), sample: Sequ
     program = ProgramSpec(text, path, targets, tuple(checked.directions), task, backend, max_time,
                           moves=len(nominal.sequence))
     return Sweep(program, axes, samples, runs or 1, seeds, seed)
+
+
+def _param_values_in_range(checked, axis) -> None:
+    """A usage error when one of the grid values of a param is out of the checker's range
+    where the program uses it, as for a world or robot parameter (a drawn value is a row)."""
+    from ..check import check
+
+    for value in axis.values:
+        given = f"{value:.12g} {axis.unit}" if axis.unit else f"{value:.12g}"
+        try:
+            check(checked.program, checked.text, checked.path, overrides={axis.target.key: given})
+        except CtlError as exc:
+            first = exc.diagnostics[0]
+            where = f"{first.file}:{first.line}:{first.col}: " if first.line else ""
+            raise CtlError(Diagnostic(f"--vary {axis.text}: {where}{first.message}", file=USAGE_FILE,
+                                      hint=first.hint)) from None
 
 
 def _known_backend(name: str) -> None:
