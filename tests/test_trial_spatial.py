@@ -166,3 +166,34 @@ def test_the_spatial_plot_draws_a_path_along_y_from_its_side(tmp_path):
     assert side_axis(tr, [[(0, 0), (1, 1)]]) == "x"  # a workpiece's x–z section keeps x
     out = plot_spatial_run(result, str(tmp_path / "run.png"), compile_program(text, "t.ctl"))
     assert out.endswith("run.png") and (tmp_path / "run.png").stat().st_size > 10_000
+
+
+# ---- wall3d's moving table: the prediction and the warning of the plane, along z -----------
+
+TABLE = ("world wall3d { gap = 5 mm, velocity = V }\n" + ROBOT
+         + "frame f { origin at tool  orientation fixed to tool }\n"
+         + move({"z": "force 10 N using I(ki = 2 /s)", "ax": "force 0 N*mm", "ay": "force 0 N*mm"},
+                until="time > 5 s"))
+
+
+def test_wall3d_moving_table_gets_the_force_error_and_the_contact_loss_warning():
+    # the planar wall's eq. 16 / 17 were looked for on `y` only; wall3d's table moves along z
+    plan = compile_program(TABLE.replace("V", "4 mm/s"), "t.ctl")
+    z = plan.sequence[0].directions["z"]
+    assert z.predictions["moving_world_force_error"] == pytest.approx(4.0 / 0.64)  # v / K_vx, eq. 16
+    assert not plan.sequence[0].warnings
+    plan = compile_program(TABLE.replace("V", "8 mm/s"), "t.ctl")
+    assert any(w.message.startswith("contact will be lost: the workpiece moves away at 8 mm/s, faster than "
+                                    "K_vx·F_d = 6.4 mm/s") for w in plan.sequence[0].warnings)
+
+
+def test_wall3d_moving_table_force_error_is_as_predicted():
+    pytest.importorskip("mujoco")
+    from ctl_lang.backends.mujoco_world import MujocoBackend
+    text = TABLE.replace("V", "4 mm/s")
+    plan = compile_program(text, "t.ctl")
+    result = execute(plan, MujocoBackend(), watchdog=0)
+    tr = result.trace
+    late = np.asarray(tr["t"]) > 4.0
+    error = 10.0 - float(np.mean(np.asarray(tr["fz"])[late]))
+    assert error == pytest.approx(plan.sequence[0].directions["z"].predictions["moving_world_force_error"], rel=0.03)

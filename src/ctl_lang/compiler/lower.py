@@ -997,7 +997,9 @@ class Lowerer:
                         f"lower the force or the integral gain (K_vx = c·ki) by "
                         f"{abs(d.approach_speed) / vlimit:.2g}x"))
                 v0 = self.world.params.get("velocity")
-                if v0 is not None and name == "y" and d.K_vx:
+                # the workpiece moves along y (wall, contour, a world file); wall3d's table along z
+                along = "z" if self.world.name == "wall3d" and self.world.path is None else "y"
+                if v0 is not None and name == along and d.K_vx:
                     # known workpiece motion fed forward (paper §3.5) leaves only the rest as error
                     v0 -= sum(_constant(f.value) for f in move.feedforward if f.direction == name)
                     d.predictions["moving_world_force_error"] = predict.moving_world_force_error(d.K_vx, v0)  # eq. (16)
