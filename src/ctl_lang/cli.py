@@ -12,12 +12,11 @@ rejected or the command misused; 3 a safe stop; 4 an internal error (a bug of ou
 
 from __future__ import annotations
 
-import argparse
-import importlib
+import errno
 import os
 import sys
 
-from .errors import CtlError, internal_error_message
+from .stopsignals import install_stop_signals  # first and light: see main()
 
 __all__ = ["main", "EXIT_OK", "EXIT_FAIL", "EXIT_REJECTED", "EXIT_SAFE_STOP", "EXIT_INTERNAL"]
 
@@ -26,7 +25,10 @@ EXIT_OK, EXIT_FAIL, EXIT_REJECTED, EXIT_SAFE_STOP, EXIT_INTERNAL = 0, 1, 2, 3, 4
 COMMANDS = ("parse", "check", "fmt", "compile", "run", "reproduce", "sweep", "repl", "identify")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> "argparse.ArgumentParser":
+    import argparse
+    import importlib
+
     parser = argparse.ArgumentParser(
         prog="ctl",
         description="ctl_lang: write and run compliant-motion (force-controlled) robot tasks.",
@@ -47,31 +49,89 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: What a write to a full, failing or read-only disk raises: the output could not be written
+#: (a clean error, exit 2), not a bug of ours.
+_OUTPUT_ERRNOS = frozenset(getattr(errno, name) for name in ("ENOSPC", "EDQUOT", "EFBIG", "EIO", "EROFS")
+                           if hasattr(errno, name))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``ctl`` with ``argv``; returns the exit code (also used by the console script)."""
+    # SIGTERM and SIGHUP end any command as Ctrl-C does (exit 3, no traceback, never killed by
+    # the signal), from before the command's modules load (this module imports nothing heavy);
+    # a command that runs a robot takes them over (commands/run.py).
+    install_stop_signals(over_ignored=False)
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as exc:  # while the modules of the command were still loading
+        return _interrupted(exc)
+
+
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    label = exc.args[0] if exc.args and isinstance(exc.args[0], str) else ""
+    _print_error(f"interrupted ({label})" if label and label != "Ctrl-C" else "interrupted")
+    return EXIT_SAFE_STOP
+
+
+def _main(argv: list[str] | None) -> int:
+    from .errors import CtlError
+
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not getattr(args, "handler", None):
             parser.print_help(sys.stderr)
             return EXIT_REJECTED
-        return int(args.handler(args) or 0)
+        code = int(args.handler(args) or 0)
+        sys.stdout.flush()  # here, where a full disk is reported, not at the interpreter's exit
+        return code
     except SystemExit as exc:  # argparse: --help (0) or misuse (2)
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else EXIT_REJECTED)
         return code
     except CtlError as exc:
-        print(exc.render(), file=sys.stderr)
+        _print_error(exc.render())
         return exc.exit_code
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_SAFE_STOP
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc)
     except BrokenPipeError:
+        _drop_stdout()
         return EXIT_OK
+    except OSError as exc:
+        if exc.errno not in _OUTPUT_ERRNOS or os.environ.get("CTL_DEBUG"):
+            return _internal(exc)
+        _drop_stdout()
+        where = f" {exc.filename}" if exc.filename else ""
+        _print_error(f"ctl: cannot write the output{where}: {exc.strerror or exc}")
+        return EXIT_REJECTED
     except Exception as exc:  # a bug of ours: say so, never a bare traceback
-        if os.environ.get("CTL_DEBUG"):
-            raise
-        print(internal_error_message(exc), file=sys.stderr)
-        return EXIT_INTERNAL
+        return _internal(exc)
+
+
+def _internal(exc: BaseException) -> int:
+    if os.environ.get("CTL_DEBUG"):
+        raise exc
+    from .errors import internal_error_message
+    _print_error(internal_error_message(exc))
+    return EXIT_INTERNAL
+
+
+def _print_error(text: str) -> None:
+    """``text`` on stderr; a stderr that cannot be written (a full disk) is let go."""
+    try:
+        print(text, file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
+def _drop_stdout() -> None:
+    """Point stdout at the null device: what is still buffered for a closed pipe or a full
+    disk must not fail again (with a traceback) when the interpreter exits."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 def entry() -> None:

@@ -87,6 +87,21 @@ class StepFit:
 
 # ---- reading ----------------------------------------------------------------------------------
 
+def _regular_file(path: str) -> None:
+    """A trace is a regular file: a FIFO would block the read, a device never end."""
+    import os
+    import stat
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        raise IdentifyError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(mode):
+        raise IdentifyError(f"{path}: is a folder, not a trace")
+    if not stat.S_ISREG(mode):
+        raise IdentifyError(f"{path}: not a regular file (a device, pipe or socket); a trace is a "
+                            f".csv or .mcap file")
+
+
 def _columns_from_csv(path: str) -> dict[str, np.ndarray]:
     try:
         with open(path, encoding="utf-8", newline="") as f:
@@ -132,6 +147,7 @@ def load_step(path: str, direction: Optional[str] = None, *, time: str = "t",
     default the one whose commanded position moved most. Any other CSV names its columns with
     ``commanded`` and ``measured`` (and ``time``, default ``t``).
     """
+    _regular_file(path)
     columns = _columns_from_mcap(path) if path.lower().endswith(".mcap") else _columns_from_csv(path)
     if time not in columns:
         raise IdentifyError(f"{path}: no time column `{time}` (columns: {', '.join(columns) or 'none'})")

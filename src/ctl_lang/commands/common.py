@@ -25,7 +25,7 @@ import sys
 
 from ..errors import CtlError, Diagnostic
 
-__all__ = ["read_program", "read_stdin", "decode_program", "output_path", "parse_overrides",
+__all__ = ["read_program", "read_stdin", "open_regular", "replace_file", "decode_program", "output_path", "parse_overrides",
            "print_json", "strict_json", "seed_value", "seconds_value", "MAX_PROGRAM_BYTES"]
 
 #: The largest program read (bytes): far above any real program (a 100,000-line one is about
@@ -38,7 +38,7 @@ _BOM = "\ufeff"
 def read_program(path: str) -> str:
     """The text of a program file, or a CtlError saying why it cannot be read."""
     try:
-        with open(path, "rb") as f:
+        with open_regular(path) as f:
             mode = os.fstat(f.fileno()).st_mode
             if stat.S_ISDIR(mode):
                 raise CtlError(Diagnostic("is a folder, not a program file", file=path))
@@ -54,6 +54,20 @@ def read_program(path: str) -> str:
     except OSError as exc:
         raise CtlError(Diagnostic(f"cannot read the file: {exc.strerror or exc}", file=path)) from None
     return decode_program(data, path)
+
+
+def open_regular(path: str):
+    """``path`` opened for reading in binary, without blocking: opening a FIFO waits for a
+    writer, so it is opened with ``O_NONBLOCK`` (the caller's ``fstat`` then refuses it) and
+    set back to blocking for a file that is read."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    try:
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def read_stdin(stream=None) -> str:
@@ -107,6 +121,37 @@ def output_path(path: str, what: str = "output") -> str:
         raise CtlError(Diagnostic(f"{where} {path}: the folder {folder} cannot be written "
                                   "(permission denied)", file="<command line>"))
     return full
+
+
+def replace_file(path: str, text: str) -> None:
+    """Write ``text`` over the file ``path`` whole or not at all: into a new file beside it, then
+    renamed over it (a signal or a full disk halfway leaves the old file as it was). The file
+    keeps its permissions; a symbolic link keeps pointing at the file it names. A file that
+    cannot be written is a :class:`CtlError` (exit 2)."""
+    import tempfile
+
+    target = os.path.realpath(path)
+    try:
+        info = os.stat(target)
+        if not os.access(target, os.W_OK) or not info.st_mode & 0o222:
+            raise PermissionError(13, "Permission denied")
+        fd, temporary = tempfile.mkstemp(prefix=f".{os.path.basename(target)}.", suffix=".tmp",
+                                         dir=os.path.dirname(target))
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as out:
+                out.write(text)
+                out.flush()
+                os.fsync(out.fileno())
+            os.chmod(temporary, stat.S_IMODE(info.st_mode))
+            os.replace(temporary, target)
+        except BaseException:
+            try:
+                os.unlink(temporary)
+            except OSError:
+                pass
+            raise
+    except OSError as exc:
+        raise CtlError(Diagnostic(f"cannot write the file: {exc.strerror or exc}", file=path)) from None
 
 
 def parse_overrides(items: list[str] | None) -> dict[str, str]:

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import difflib
 import sys
-from pathlib import Path
 
+from .common import replace_file
 from .parse import read_source
 
 __all__ = ["register", "run"]
@@ -38,7 +38,7 @@ def run(args) -> int:
         return 1
     if args.write and args.file != "-":
         if canonical != text:
-            Path(args.file).write_text(canonical, encoding="utf-8")
+            replace_file(args.file, canonical)
         return 0
     sys.stdout.write(canonical)
     return 0

@@ -42,8 +42,10 @@ def register(subparsers) -> None:
 def handle(args) -> int:
     from ..errors import CtlError, Diagnostic
     from ..identify import IdentifyError, fit_step, load_step, robot_block
-    from .common import print_json
+    from .common import output_path, print_json
+    from .run import plot_file
 
+    plot_path = output_path(plot_file(args.plot), "plot") if args.plot else None
     try:
         data = load_step(args.trace, args.direction, time=args.time, commanded=args.commanded,
                          measured=args.measured)
@@ -54,17 +56,18 @@ def handle(args) -> int:
                                        "--trace step.csv`, or name the columns of another CSV "
                                        "with --commanded and --measured")) from None
     block = robot_block(fit)
-    if args.plot:
+    if plot_path:
         try:
-            plot_fit(fit, args.plot)
+            plot_fit(fit, plot_path)
         except Exception as exc:  # the numbers matter more than the picture
             print(f"warning: could not draw the plot: {exc}", file=sys.stderr)
+            plot_path = None
     if args.json:
-        print_json(_json(fit, block, args.plot))
+        print_json(_json(fit, block, plot_path))
     else:
         sys.stdout.write(format_fit(fit, block))
-        if args.plot:
-            print(f"plot: {os.path.abspath(args.plot)}")
+        if plot_path:
+            print(f"plot: {plot_path}")
     return 0
 
 

@@ -354,5 +354,5 @@ def format_result(result, plan, path: str) -> str:
     timing = getattr(result, "timing", None)  # a real-time backend's ticks, timed (ticktimer.py)
     if timing is not None:
         lines.append(timing.text())
-    lines.append(f"trace: {result.trace.path}")
+    lines.append(f"trace: {result.trace.path or 'not written (see the warning above)'}")
     return "\n".join(lines) + "\n"

@@ -85,6 +85,10 @@ def compile_warnings(checked) -> list[Diagnostic]:
     return [Diagnostic(w.message, w.line, w.col, checked.path, w.hint, "warning") for w in plan.warnings]
 
 
+#: The longest computation delay, in control periods (`robot { delay … }`, counted in ticks).
+MAX_DELAY_TICKS = 20
+
+
 @dataclass
 class _Scope:
     """Names visible where a move is lowered, and the task it belongs to."""
@@ -124,6 +128,7 @@ class Lowerer:
         self._per_direction_compliance: dict[str, float] = {}
         self._translation_compliance: Optional[float] = None
         self._delay_seconds = 0.0  # the robot's `delay`, turned into ticks once the rate is known
+        self._delay_node = None
         self.params: dict[str, ex.Value] = {}
         self._param_nodes: dict[str, ast.ParamStmt] = {}
         self.frames: dict[str, _FrameDef] = {}
@@ -407,6 +412,7 @@ class Lowerer:
                             "it is a time constant: the sensor reads k0*(delta + tau*d(delta)/dt)")
             self.robot.damping = damping
         elif node.key == "delay":
+            self._delay_node = node.value
             self._delay_seconds = self._number(node.value, self.params, (TIME,), "the computation delay")
             if self._delay_seconds < 0:
                 self._error(node.value, "the computation delay must be >= 0 s")
@@ -439,6 +445,14 @@ class Lowerer:
         # a command computed within a tick reaches the joint controllers with the next setpoint:
         # a delay is counted in whole ticks, rounded up (docs/laws.md)
         self.robot.delay = math.ceil(max(0.0, self._delay_seconds) * self.robot.rate - 1e-9)
+        if self.robot.delay > MAX_DELAY_TICKS:
+            # the stability check and the predictions model every tick of the delay (a matrix
+            # of that size): `delay 1e6 s` took 24 GB before the machine killed it
+            rate = self.robot.rate
+            self._error(self._delay_node, f"the computation delay must be at most {MAX_DELAY_TICKS} "
+                        f"control periods ({MAX_DELAY_TICKS / rate:g} s at {rate:g} Hz), got "
+                        f"{self._delay_seconds:g} s", "a computation delay is a few periods at most")
+            self.robot.delay = MAX_DELAY_TICKS
 
     def visit_ParamStmt(self, node: ast.ParamStmt):
         value = self._eval(node.value, self.params)

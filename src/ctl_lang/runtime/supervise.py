@@ -50,56 +50,10 @@ __all__ = ["Fault", "BackendHang", "Limits", "Watchdog", "CtrlC", "nonfinite_fie
            "default_watchdog", "STOP_SIGNALS", "install_stop_signals", "signal_label",
            "termination_signal"]
 
-#: The signals that stop a run safely: Ctrl-C, a polite kill, a hang-up of the terminal.
-STOP_SIGNALS: tuple[int, ...] = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
-                                      if hasattr(signal, name))
-
-
-def signal_label(signum: Optional[int]) -> str:
-    """How a stop signal is named to a person: ``Ctrl-C`` for SIGINT, else its name."""
-    if signum is None or signum == signal.SIGINT:
-        return "Ctrl-C"
-    try:
-        return signal.Signals(signum).name
-    except ValueError:
-        return f"signal {signum}"
-
-
-_termination: list[int] = []  # SIGTERM or SIGHUP received (the process is asked to end)
-
-
-def termination_signal() -> Optional[int]:
-    """The SIGTERM or SIGHUP received by this process, if any: after the safe stop, a command
-    that would otherwise go on (the REPL) ends with exit 3. A Ctrl-C is not one."""
-    return _termination[0] if _termination else None
-
-
-def _note(signum: int) -> None:
-    if signum != signal.SIGINT and not _termination:
-        _termination.append(signum)
-
-
-def _raise_interrupt(signum, frame) -> None:
-    _note(signum)
-    raise KeyboardInterrupt(signal_label(signum))
-
-
-def install_stop_signals() -> None:
-    """Make SIGINT, SIGTERM and SIGHUP raise ``KeyboardInterrupt`` in the main thread.
-
-    For the whole of a command that runs a robot (``ctl run``, ``ctl repl``, ``ctl reproduce``,
-    ...): the CLI turns the exception into exit 3, and while a run is in its tick loop
-    :class:`CtrlC` takes the signals over and makes them a safe stop. Installed even over an
-    ignored SIGINT (a background job), since a run must remain stoppable. No-op outside the
-    main thread.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        return
-    for signum in STOP_SIGNALS:
-        try:
-            signal.signal(signum, _raise_interrupt)
-        except (ValueError, OSError):
-            pass
+# The stop signals live in ctl_lang.stopsignals (no heavy imports), so that the `ctl` command
+# installs them before it loads anything: a signal while it starts up is no death either.
+from ..stopsignals import (STOP_SIGNALS, _note, _raise_interrupt, install_stop_signals,  # noqa: F401
+                           signal_label, termination_signal)
 
 
 class Fault(Exception):

@@ -261,6 +261,29 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _start_helpers_deaf_to_hangup() -> None:
+    """Start multiprocessing's forkserver and resource tracker with SIGHUP blocked.
+
+    A terminal that closes sends SIGHUP to the whole process group: the helpers died of it (the
+    resource tracker printed tracebacks, the pool broke) while the parent was stopping the sweep
+    in order. A blocked signal stays blocked through fork and exec, so the helpers and every
+    worker forked from the forkserver never see it; the parent's mask is restored at once (a
+    SIGHUP that came meanwhile is delivered to it then).
+    """
+    import signal
+    from multiprocessing import forkserver, resource_tracker
+
+    hangup = getattr(signal, "SIGHUP", None)
+    if hangup is None or not hasattr(signal, "pthread_sigmask"):
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {hangup})
+    try:
+        resource_tracker.ensure_running()
+        forkserver.ensure_running()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 @dataclass
 class Engine:
     """An open executor, how many runs it takes at once, and its name for the summary."""
@@ -292,6 +315,8 @@ def _local(workers: int) -> Engine:
         raise CtlError(Diagnostic("--workers must be at least 1", file=USAGE_FILE))
     # forkserver: clean workers, no fork of a parent that may hold threads
     context = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
+    if os.name == "posix":
+        _start_helpers_deaf_to_hangup()
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_ignore_interrupts)
 
     def close():

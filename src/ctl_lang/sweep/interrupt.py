@@ -2,7 +2,7 @@
 """Signal handling of ``ctl sweep`` (kept here, apart from the single-run handling of
 ``runtime/supervise.py``).
 
-Inside ``with StopOnSignal() as stop:`` the first SIGINT or SIGTERM only sets ``stop.requested``:
+Inside ``with StopOnSignal() as stop:`` the first SIGINT, SIGTERM or SIGHUP only sets ``stop.requested``:
 the sweep starts no more runs, waits for those under way and writes what it has. A second
 signal raises :class:`KeyboardInterrupt` at once (the rows written so far stay in sweep.csv).
 Outside the main thread (where Python cannot install handlers) it does nothing.
@@ -15,11 +15,12 @@ import threading
 
 __all__ = ["StopOnSignal"]
 
-_SIGNALS = tuple(s for s in (getattr(signal, "SIGINT", None), getattr(signal, "SIGTERM", None)) if s is not None)
+_SIGNALS = tuple(s for s in (getattr(signal, "SIGINT", None), getattr(signal, "SIGTERM", None),
+                             getattr(signal, "SIGHUP", None)) if s is not None)
 
 
 class StopOnSignal:
-    """A flag set by the first SIGINT/SIGTERM; the second one interrupts."""
+    """A flag set by the first SIGINT/SIGTERM/SIGHUP; the second one interrupts."""
 
     def __init__(self) -> None:
         self.requested = False

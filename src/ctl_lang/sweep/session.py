@@ -64,7 +64,7 @@ def run_sweep(sweep: Sweep, engine: Engine, out: str | Path = ".", *, resume: bo
     (default: the first SIGINT/SIGTERM) ends the sweep early, keeping the rows that finished.
     """
     folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
+    _prepare(folder)
     csv_path = folder / CSV_NAME
     p = sweep.program
     header = columns(sweep.names, p.moves, p.directions)
@@ -73,9 +73,12 @@ def run_sweep(sweep: Sweep, engine: Engine, out: str | Path = ".", *, resume: bo
     todo = [j for j in jobs if j.index not in rows]
     run = SweepRun(sweep, rows, 0, len(rows), 0.0, engine.name)
     started = time.perf_counter()
-    if rows:  # a clean file to append to (a line cut short by a kill is gone)
-        write_rows(csv_path, header, rows.values())
-    log = CsvLog(csv_path, header, append=resume)
+    try:
+        if rows:  # a clean file to append to (a line cut short by a kill is gone)
+            write_rows(csv_path, header, rows.values())
+        log = CsvLog(csv_path, header, append=resume)
+    except OSError as exc:  # before any run: the folder is no place for the results
+        raise _cannot_write(csv_path, exc) from None
     not_done = sum(1 for r in rows.values() if r["outcome"] != "done")
     if progress is not None:
         progress.start(len(jobs), len(rows))
@@ -90,7 +93,11 @@ def run_sweep(sweep: Sweep, engine: Engine, out: str | Path = ".", *, resume: bo
                 rows[row["run"]] = row
                 run.ran += 1
                 not_done += row["outcome"] != "done"
-                log.append(row)
+                try:
+                    log.append(row)
+                except OSError as exc:  # a full disk: stop starting runs, say why
+                    run.failure = f"cannot write {csv_path}: {exc.strerror or exc}"
+                    break
                 if progress is not None:
                     progress.update(len(rows), not_done)
     except KeyboardInterrupt:  # a second signal: leave at once with what is written
@@ -99,10 +106,39 @@ def run_sweep(sweep: Sweep, engine: Engine, out: str | Path = ".", *, resume: bo
         run.failure = f"{type(exc).__name__}: {exc}".rstrip(": ")
     finally:
         run.interrupted = len(rows) < len(jobs)  # a signal after the last run is no interrupt
-        log.close()
+        try:
+            log.close()
+        except OSError:
+            pass  # reported above, or by the rewrite below
         run.wall_time = time.perf_counter() - started
-    run.files = _write_outputs(run, folder, header, figure)
+    try:
+        run.files = _write_outputs(run, folder, header, figure)
+    except OSError as exc:
+        error = _cannot_write(Path(exc.filename or folder), exc)
+        error.exit_code = 3  # runs were made and their rows could not all be kept
+        raise error from None
     return run
+
+
+def _prepare(folder: Path) -> None:
+    """``--out``: a folder (made if missing) where sweep.csv, sweep.json, sweep.png can be
+    written; anything else is a usage error before a run starts."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise CtlError(Diagnostic(f"--out {folder}: is a file, not a folder", file=USAGE_FILE,
+                                  hint="--out names the folder of sweep.csv, sweep.json and sweep.png")) from None
+    except OSError as exc:
+        raise CtlError(Diagnostic(f"--out {folder}: cannot make the folder: {exc.strerror or exc}",
+                                  file=USAGE_FILE)) from None
+    for name in (CSV_NAME, JSON_NAME, FIGURE_NAME):
+        if (folder / name).is_dir():
+            raise CtlError(Diagnostic(f"--out {folder}: {name} there is a folder", file=USAGE_FILE,
+                                      hint="remove it, or give another --out"))
+
+
+def _cannot_write(path: Path, exc: OSError) -> CtlError:
+    return CtlError(Diagnostic(f"cannot write {path}: {exc.strerror or exc}", file=USAGE_FILE))
 
 
 def _resumed(csv_path: Path, header: list[str], jobs) -> dict[int, dict]:
@@ -130,12 +166,16 @@ def _resumed(csv_path: Path, header: list[str], jobs) -> dict[int, dict]:
 
 def _write_outputs(run: SweepRun, folder: Path, header: list[str], figure: bool) -> dict[str, str]:
     files = {}
-    write_rows(folder / CSV_NAME, header, run.rows.values())
-    files["csv"] = str(folder / CSV_NAME)
-    extra = {"engine": run.engine, "wall_time": round(run.wall_time, 3), "ran": run.ran,
-             "resumed": run.resumed, "interrupted": run.interrupted, "failure": run.failure}
-    write_json(folder / JSON_NAME, run.sweep.to_json(), run.summary, run.rows.values(), extra)
-    files["json"] = str(folder / JSON_NAME)
+    try:
+        write_rows(folder / CSV_NAME, header, run.rows.values())
+        files["csv"] = str(folder / CSV_NAME)
+        extra = {"engine": run.engine, "wall_time": round(run.wall_time, 3), "ran": run.ran,
+                 "resumed": run.resumed, "interrupted": run.interrupted, "failure": run.failure}
+        write_json(folder / JSON_NAME, run.sweep.to_json(), run.summary, run.rows.values(), extra)
+        files["json"] = str(folder / JSON_NAME)
+    except OSError as exc:  # name the file (a full disk does not)
+        exc.filename = exc.filename or str(folder / (JSON_NAME if files else CSV_NAME))
+        raise
     if figure and run.rows:
         try:
             from .figure import draw_map

@@ -1,0 +1,125 @@
+# test_trial_faults.py - fault classes found by a new-user trial of the CLI (signals, outputs, inputs)
+"""Each test stands for a class: a FIFO given as a program or a trace, an output that cannot be
+written (a read-only file for ``fmt -w``, stdout on a full disk, ``--out`` that is a file, a
+sweep file on a full disk), SIGTERM / SIGHUP outside a run, a computation delay too long to model.
+None of them may end in exit 4, a traceback, a hang or death by a signal."""
+
+from __future__ import annotations
+
+import os
+import signal
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from test_hardening import HEAD, a_move, ctl, rejected
+
+needs_full = pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+
+
+@pytest.fixture
+def prog(tmp_path) -> Path:
+    path = tmp_path / "q.ctl"
+    path.write_text(HEAD + a_move())
+    return path
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="POSIX FIFOs")
+def test_a_fifo_is_refused_without_waiting_for_a_writer(tmp_path):
+    fifo = tmp_path / "p.ctl"
+    os.mkfifo(fifo)
+    r = ctl("check", fifo, cwd=tmp_path, timeout=60)  # opening it blocked until a writer came
+    assert r.returncode == 2 and "not a regular file" in r.stderr
+    r = ctl("identify", fifo, cwd=tmp_path, timeout=60)
+    assert r.returncode == 2 and "not a regular file" in r.stderr
+
+
+def test_fmt_write_keeps_a_read_only_file_and_replaces_a_file_whole(tmp_path, prog):
+    text = prog.read_text()
+    prog.chmod(0o444)
+    r = ctl("fmt", "-w", prog, cwd=tmp_path)  # was exit 4 (PermissionError)
+    assert r.returncode == 2 and "cannot write the file: Permission denied" in r.stderr
+    assert prog.read_text() == text
+    prog.chmod(0o640)
+    link = tmp_path / "link.ctl"
+    link.symlink_to(prog.name)
+    assert ctl("fmt", "-w", link, cwd=tmp_path).returncode == 0
+    assert link.is_symlink() and prog.read_text() != text  # written through the link, not over it
+    assert stat.S_IMODE(prog.stat().st_mode) == 0o640
+    assert ctl("fmt", "--check", prog, cwd=tmp_path).returncode == 0
+    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
+
+
+@needs_full
+def test_stdout_on_a_full_disk_is_a_clean_error(tmp_path, prog):
+    with open("/dev/full", "w") as full:
+        r = subprocess.run([sys.executable, "-m", "ctl_lang", "check", "--json", str(prog)],
+                           stdout=full, stderr=subprocess.PIPE, text=True, timeout=120)
+    assert r.returncode == 2 and "cannot write the output: No space left on device" in r.stderr
+    assert "Traceback" not in r.stderr and "Exception ignored" not in r.stderr
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="POSIX signals")
+@pytest.mark.parametrize("signame", ["SIGTERM", "SIGHUP"])
+def test_a_stop_signal_ends_any_command_as_ctrl_c_does(monkeypatch, capsys, signame):
+    # `ctl check` (and compile, fmt, identify, ...) was killed by SIGTERM / SIGHUP
+    from ctl_lang import cli
+    from ctl_lang.commands import check as check_command
+
+    def slow_check(args):
+        os.kill(os.getpid(), getattr(signal, signame))
+        for _ in range(10 ** 8):  # interrupted long before the end
+            pass
+        return 0
+
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    monkeypatch.setattr(check_command, "run", slow_check)
+    try:
+        code = cli.main(["check", "x.ctl"])
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)
+    assert code == 3 and f"interrupted ({signame})" in capsys.readouterr().err
+
+
+@needs_full
+def test_sweep_outputs_that_cannot_be_written_are_clean_errors(tmp_path):
+    (tmp_path / "s.ctl").write_text(HEAD + "param press = 5 N\n" + a_move(
+        "x: velocity 0 mm/s  y: force press  az: velocity 0 rad/s"))
+    sweep = ("sweep", "s.ctl", "--vary", "press=4N,5N", "--workers", "1", "--no-figure", "--out")
+    (tmp_path / "afile").write_text("")
+    r = ctl(*sweep, "afile", cwd=tmp_path)
+    assert r.returncode == 2 and "--out afile: is a file, not a folder" in r.stderr
+    (tmp_path / "d1" / "sweep.csv").mkdir(parents=True)
+    r = ctl(*sweep, "d1", cwd=tmp_path)
+    assert r.returncode == 2 and "sweep.csv there is a folder" in r.stderr
+    (tmp_path / "d2").mkdir()
+    (tmp_path / "d2" / "sweep.csv").symlink_to("/dev/full")
+    r = ctl(*sweep, "d2", cwd=tmp_path)
+    assert r.returncode == 2 and "cannot write d2/sweep.csv: No space left on device" in r.stderr
+
+
+def test_identify_checks_its_plot_like_ctl_run(tmp_path):
+    r = ctl("identify", "/work/none.csv", "--plot", tmp_path, cwd=tmp_path)
+    assert r.returncode == 2 and "is a folder" in r.stderr  # before reading the trace
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="the signal mask of a process, from /proc")
+def test_sweep_workers_do_not_die_of_a_hangup():
+    # a closed terminal sends SIGHUP to the whole group: the resource tracker and the workers died
+    code = ("import signal\nfrom ctl_lang.sweep.engine import open_executor\n"
+            "with open_executor(1) as e:\n"
+            "    print(int(signal.SIGHUP) in {int(s) for s in e.executor.submit("
+            "signal.pthread_sigmask, signal.SIG_BLOCK, []).result()})\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "True", out.stderr
+
+
+def test_a_computation_delay_too_long_to_model_is_an_error():
+    # `delay 1e6 s` built a 5e7-square matrix for the stability check: 24 GB, then SIGKILL
+    text = HEAD.replace("robot { limit force 60 N }", "robot { delay 1e6 s }") + a_move()
+    [d] = [d for d in rejected(text) if "computation delay" in d.message]
+    assert "at most 20 control periods (0.4 s at 50 Hz)" in d.message and d.line == 2
