@@ -197,3 +197,16 @@ def test_wall3d_moving_table_force_error_is_as_predicted():
     late = np.asarray(tr["t"]) > 4.0
     error = 10.0 - float(np.mean(np.asarray(tr["fz"])[late]))
     assert error == pytest.approx(plan.sequence[0].directions["z"].predictions["moving_world_force_error"], rel=0.03)
+
+
+def test_a_servo_on_the_ideal_robot_is_warned_as_having_no_effect():
+    # `robot { servo independent }` (arm point, the default) was accepted silently and ignored
+    from ctl_lang.check import check
+    from ctl_lang.syntax import parse
+    body = "frame f { origin at tool  orientation fixed to tool }\n" + PRESS
+    for robot, warned in (("servo independent", True), ("arm point  servo computed_torque", True),
+                          ("arm ur5e  servo independent", False)):
+        text = "world wall3d\n" + ROBOT.replace("robot {", "robot { " + robot) + body
+        checked = check(parse(text, "t.ctl"), text, "t.ctl")
+        messages = [w.message for w in checked.warnings]
+        assert any("has no effect: the robot is `arm point`" in m for m in messages) == warned, (robot, messages)

@@ -281,6 +281,12 @@ class _Dimensions:
                 continue
             seen[key] = item
             self.visit(item, scope)
+        servo, arm = seen.get("servo"), seen.get("arm")
+        if (self.space == "spatial" and servo is not None and servo.value in ROBOT_CHOICES["servo"]
+                and (arm is None or arm.value == "point")):
+            self.warn(self._find(servo, r"servo\s+(\w+)"),
+                      f"`servo {servo.value}` has no effect: the robot is `arm point`, the ideal robot, which has no joints",
+                      "a servo is a joint-space arm's: write `arm ur5e` to run on one", code="ignored")
 
     def visit_PositionLoop(self, node: ast.PositionLoop, scope) -> None:
         self._kwargs(node.params, {"omega": ROBOT["omega"], "zeta": ROBOT["zeta"]}, scope,
