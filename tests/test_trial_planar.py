@@ -210,3 +210,31 @@ def test_a_sweep_value_of_a_param_out_of_range_where_it_is_used_is_a_usage_error
     message = info.value.diagnostics[0].message
     assert message.startswith("--vary g=-5mm,6mm: p.ctl:2:20: `gap` cannot be negative")
     assert len(build_from_text(text, "p.ctl", ["g=4mm..16mm:3"]).axes[0].values) == 3
+
+
+# ---- every message has a hint; every `check --json` record has the documented keys --------------
+
+@pytest.mark.parametrize("text", [
+    "world wall { gap = -3 mm }\n", "robot { rate 0 Hz }\n", "robot { compliance 0 mm/N }\n",
+    "robot { limit force 0 N }\n", FRAME + "move to tool (0 mm, 1 mm) at 0 mm/s\n",
+    FRAME + MOVE.replace("until time > 1 s", "until time > 1 s for 0 s"),
+    FRAME + MOVE.replace("force 10 N", "force 10 N using PI(kp = 0, ki = 1 /s)"),
+    FRAME + MOVE.replace("force 10 N", "force 10 N using PI limit 0 mm/s"),
+])
+def test_a_value_at_or_below_zero_gets_a_hint(text):
+    (record,) = errors(text)  # these had no hint at all
+    assert record["code"] == "range" and record.get("hint")
+
+
+@pytest.mark.parametrize("text, code", [
+    (FRAME + "move to world (1 mm, 2 mm)\n", "syntax"),
+    ("world wall { gap = -3 mm }\n", "range"),
+])
+def test_check_json_records_have_every_documented_key(tmp_path, text, code):
+    import json
+    (tmp_path / "p.ctl").write_text(text)
+    done = ctl("check", "--json", "p.ctl", cwd=tmp_path)
+    (record,) = json.loads(done.stdout)["errors"]
+    # README: "Each JSON record has file, line, col, end_col, message, hint, severity and code"
+    assert set(record) >= {"file", "line", "col", "end_col", "message", "hint", "severity", "code"}
+    assert record["code"] == code  # a syntax error had no code, no end_col

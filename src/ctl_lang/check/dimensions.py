@@ -179,9 +179,9 @@ class _Dimensions:
                 self.error(expr, f"{place} must be more than 0 % and at most 100 %, got {shown}",
                            "`speed` scales the designed gains down; 100 % is the design itself", code="range")
         elif want.positive and not m > 0:
-            self.error(expr, f"{place} must be positive, got {shown}", code="range")
+            self.error(expr, f"{place} must be positive, got {shown}", want.zero_why, code="range")
         elif want.nonnegative and m < 0:
-            self.error(expr, f"{place} cannot be negative, got {shown}", code="range")
+            self.error(expr, f"{place} cannot be negative, got {shown}", want.zero_why, code="range")
         elif want.high is not None and not _within(m, want):
             unit = f" {want.unit}" if want.unit else ""
             scale = _unit_factor(want.unit)  # the bounds are canonical (rad); shown in the hint's unit (deg)

@@ -76,7 +76,8 @@ class _Flow:
             for k, value in enumerate(node.target):
                 want = LENGTH if k < n else ANGLE
                 self.expect(value, want, scope, f"the `{self.directions[k]}` of the pose", runtime=True)
-        self.expect(node.speed, VELOCITY._replace(positive=True), scope, "the speed of `move to`")
+        self.expect(node.speed, VELOCITY._replace(positive=True, zero_why="the path's speed, e.g. `at 20 mm/s`"),
+                    scope, "the speed of `move to`")
         if node.until is not None:
             self.visit(node.until, scope)
 

@@ -150,7 +150,8 @@ class _Moves:
         if node.law is not None:
             self.visit(node.law, scope)
         if node.limit is not None:  # the speed cap: a positive speed of the direction's kind
-            want = setpoint_want(node.direction, "velocity")._replace(positive=True)
+            want = setpoint_want(node.direction, "velocity")._replace(
+                positive=True, zero_why="the largest speed the force law may command, e.g. `limit 30 mm/s`")
             self.expect(node.limit, want, scope, "the speed limit of a force direction",
                         context_hint=lambda d: (f"`limit` caps the speed of `{node.direction}`: write it in "
                                                 f"{want.unit}" if d != U.DIMENSIONLESS else None))

@@ -34,6 +34,7 @@ class Want(NamedTuple):
     low: Optional[float] = None  # sane range, canonical units (mm, N, s, rad), inclusive
     high: Optional[float] = None
     why: Optional[str] = None  # the hint of a range error, when the range has a reason of its own
+    zero_why: Optional[str] = None  # the hint when a value must be positive (or >= 0) and is not
 
 
 # `high` bounds the magnitude of every value of a kind (a signed one within ±high): far beyond
@@ -45,9 +46,11 @@ VELOCITY = Want((U.VELOCITY,), "a velocity in mm/s", "mm/s", high=1e5)
 ANGULAR_VELOCITY = Want((U.ANGULAR_VELOCITY,), "an angular velocity in rad/s", "rad/s", high=1e3)
 LENGTH = Want((U.LENGTH,), "a length in mm", "mm", high=1e7)
 ANGLE = Want((U.ANGLE,), "an angle in rad or deg", "deg", high=1e4)
-DURATION = Want((U.TIME,), "a duration in s", "s", positive=True, high=1e9)
+DURATION = Want((U.TIME,), "a duration in s", "s", positive=True, high=1e9,
+                zero_why="a duration is above zero, e.g. `0.2 s`")
 PLAIN = Want((U.DIMENSIONLESS,), "a plain number", "")
-GAIN_RATE = Want((U.RATE, U.ANGULAR_VELOCITY), "a rate in 1/s", "/s", positive=True, high=1e4)
+GAIN_RATE = Want((U.RATE, U.ANGULAR_VELOCITY), "a rate in 1/s", "/s", positive=True, high=1e4,
+                 zero_why="a gain is positive; leave the gains out to have them designed")
 PERCENT = Want((U.DIMENSIONLESS,), "a percentage", "%", positive=True, percent=True)
 
 
@@ -55,7 +58,9 @@ PERCENT = Want((U.DIMENSIONLESS,), "a percentage", "%", positive=True, percent=T
 # `speed` scales the designed gains and so cannot be combined with explicit ones.
 LAWS: dict[str, dict[str, Want]] = {
     "I": {"ki": GAIN_RATE, "speed": PERCENT},
-    "PI": {"kp": PLAIN._replace(what="a plain number", positive=True, high=1e3), "ki": GAIN_RATE,
+    "PI": {"kp": PLAIN._replace(what="a plain number", positive=True, high=1e3,
+                                zero_why="a gain is positive; leave the gains out to have them designed"),
+           "ki": GAIN_RATE,
            "speed": PERCENT},
     "state_feedback": {"speed": PERCENT},
 }
@@ -106,6 +111,31 @@ ROBOT["damping"] = DURATION._replace(positive=False, nonnegative=True)
 
 ROBOT["delay"] = DURATION._replace(positive=False, nonnegative=True)
 
+# what a robot setting is, for the hint of a value at or below zero
+for _key, _why in {"omega": "the identified closed position loop, e.g. `position_loop omega = 11 rad/s, zeta = 0.75`",
+                   "zeta": "the identified closed position loop, e.g. `position_loop omega = 11 rad/s, zeta = 0.75`",
+                   "rate": "the robot's control rate, e.g. `rate 50 Hz`",
+                   "compliance": "force control needs a passive compliance (paper §3.7), e.g. `compliance 0.32 mm/N`",
+                   "compliance rotation": "force control needs a passive compliance (paper §3.7), "
+                                          "e.g. `az: 0.0001 rad/(N*mm)`",
+                   "resolution": "0 for an ideal position resolution", "noise": "0 for a noiseless sensor",
+                   "damping": "0 for a pure spring", "delay": "0 for no computation delay",
+                   "limit force": "a supervision limit is above zero; leave it out for the default (200 N)",
+                   "limit torque": "a supervision limit is above zero; leave it out for the default (20000 N*mm)",
+                   "limit velocity": "a supervision limit is above zero; leave it out for the default (500 mm/s)"}.items():
+    ROBOT[_key] = ROBOT[_key]._replace(zero_why=_why)
+
+#: what a world parameter is, for the hint of a value at or below zero
+_WORLD_ZERO_WHY = {
+    "gap": "the free distance between the tool and the workpiece at the start; 0 = touching",
+    "friction": "a Coulomb friction coefficient; 0 for none",
+    "clearance": "the hole's width minus the peg's; 0 = a press fit",
+    "chamfer": "0 for a hole without chamfers",
+    "peg_width": "the peg needs a width, e.g. `30 mm`", "depth": "the hole needs a depth, e.g. `40 mm`",
+    "servo_stiffness": "the position servo's stiffness k_pp, e.g. `100 N/mm`",
+    "disturbance_at": "the time after the start at which the disturbance steps on",
+}
+
 
 def _world_wants() -> dict[str, dict[str, Want]]:
     """What each built-in world's parameters expect, from the worlds' own table.
@@ -133,6 +163,7 @@ def _world_wants() -> dict[str, dict[str, Want]]:
                          "either way"}}
     return {world: {name: by_dim[spec.dim]._replace(positive=name in positive,
                                                     nonnegative=name in nonnegative,
+                                                    zero_why=_WORLD_ZERO_WHY.get(name),
                                                     **bounds.get((world, name), {}))
                     for name, spec in params.items()}
             for world, params in WORLD_PARAMS.items() if world != "file"}

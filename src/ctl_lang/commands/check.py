@@ -38,10 +38,10 @@ def run(args) -> int:
     except CtlError as exc:
         if not args.json:
             raise
-        _print_json(False, exc.records(), [])
+        _print_json(False, [_record(r, _default_code(exc)) for r in exc.records()], [])
         return exc.exit_code
     if args.json:
-        _print_json(True, [], [w.as_record() for w in warnings])
+        _print_json(True, [], [_record(w.as_record(), "warning") for w in warnings])
         return 0
     if warnings:
         print(render(warnings, text), file=sys.stderr)
@@ -66,6 +66,30 @@ def _check_world_file(program, path: str) -> None:
         file = os.path.join(os.path.dirname(path), file)
     if os.path.isfile(file):  # a missing file is the compiler's error, at the `world` statement
         load_world_file(file)
+
+
+#: the keys of every JSON record (README, Commands of the front end); null where unknown
+_KEYS = ("file", "line", "col", "end_col", "message", "hint", "severity", "code")
+
+
+def _record(record: dict, code: str) -> dict:
+    """``record`` with every documented key, and a ``code`` for the kinds that carry none."""
+    out = {key: record.get(key) for key in _KEYS}
+    out.update({k: v for k, v in record.items() if k not in out})
+    out["severity"] = out["severity"] or "error"
+    out["code"] = out["code"] or code
+    return out
+
+
+def _default_code(exc: CtlError) -> str:
+    from ..errors import CtlRuntimeError, CtlSemanticError, CtlSyntaxError
+    if isinstance(exc, CtlSyntaxError):
+        return "syntax"
+    if isinstance(exc, CtlRuntimeError):  # a world file that cannot be read, or is wrong
+        return "world-file"
+    if isinstance(exc, CtlSemanticError):
+        return "semantic"
+    return "input"  # the program file itself: missing, unreadable, not text
 
 
 def _print_json(ok: bool, errors: list[dict], warnings: list[dict]) -> None:
