@@ -210,3 +210,25 @@ def test_a_servo_on_the_ideal_robot_is_warned_as_having_no_effect():
         checked = check(parse(text, "t.ctl"), text, "t.ctl")
         messages = [w.message for w in checked.warnings]
         assert any("has no effect: the robot is `arm point`" in m for m in messages) == warned, (robot, messages)
+
+
+# ---- move to tool turns as written, as in the plane ----------------------------------------
+
+@pytest.mark.parametrize("angles", [(0.0, 0.0, 270.0), (20.0, 0.0, 200.0), (0.0, -10.0, 45.0)])
+def test_move_to_tool_turns_the_way_the_angles_are_written(angles):
+    # `move to tool (0 mm, 0 mm, 0 mm, 0 deg, 0 deg, 270 deg)` turned -90° (the rotation's log)
+    # where the planar `move to tool (0 mm, 0 mm, 270 deg)` turns 270°
+    from ctl_lang.rotations import from_xyz
+    ax, ay, az = angles
+    text = f"world wall3d\nmove to tool (0 mm, 0 mm, 0 mm, {ax} deg, {ay} deg, {az} deg) at 100 mm/s\n"
+    result = run_null(text)
+    assert result.outcome == "done"
+    tr = result.trace
+    wz, t = np.asarray(tr["wz"]), np.asarray(tr["t"])
+    turned = float(np.sum(wz[:-1] * np.diff(t)))  # the commanded turn about z, rad
+    final = result.moves[-1].final
+    R, want = from_xyz(final["ax"], final["ay"], final["az"]), from_xyz(*np.radians(angles))
+    assert max(abs(a - b) for a, b in zip(R, want)) < 1e-3  # the orientation asked for
+    if angles == (0.0, 0.0, 270.0):
+        assert turned == pytest.approx(math.radians(270.0), rel=0.01)
+        assert final["az"] == pytest.approx(math.radians(270.0), abs=1e-3)

@@ -71,6 +71,24 @@ def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def _turn_as_written(angles) -> tuple[float, float, float]:
+    """The rotation vector (tool axes) of the fixed-axis ``angles`` of a `move to tool`, taken
+    the way they were written: of the turns ``(θ + 2πk)·n`` that give the same orientation, the
+    one nearest the written angles as a vector, so `(0, 0, 270 deg)` turns 270° (log: -90°)."""
+    r = rotations.log(rotations.from_xyz(*angles))
+    theta = math.sqrt(sum(c * c for c in r))
+    written = math.sqrt(sum(a * a for a in angles))
+    if theta > 1e-9:
+        n = [c / theta for c in r]
+    elif written > 0.0:  # a whole number of turns: about the written axis
+        n = [a / written for a in angles]
+    else:
+        return (0.0, 0.0, 0.0)
+    along = sum(ni * a for ni, a in zip(n, angles))
+    turn = theta + 2.0 * math.pi * round((along - theta) / (2.0 * math.pi))
+    return tuple(turn * ni for ni in n)
+
+
 # ---- the laws --------------------------------------------------------------------------------------
 
 def target_laws(target, S: list, space, SP: list, lag: float, resolution: float = 0.0):
@@ -103,6 +121,9 @@ def target_laws(target, S: list, space, SP: list, lag: float, resolution: float 
                 pt = given
                 Rt = rotations.from_xyz(*angles) if angles else R0
             rot = rotations.log(rotations.mult(Rt, R0))  # world axes
+            if target.frame == "tool" and angles:  # the turn as written, 270° too (as in the plane)
+                r = _turn_as_written(angles)
+                rot = tuple(sum(R0[3 * i + k] * r[k] for k in range(3)) for i in range(3))
             angle = math.sqrt(sum(c * c for c in rot))
         else:
             az0 = pose[2]
