@@ -238,3 +238,19 @@ def test_check_json_records_have_every_documented_key(tmp_path, text, code):
     # README: "Each JSON record has file, line, col, end_col, message, hint, severity and code"
     assert set(record) >= {"file", "line", "col", "end_col", "message", "hint", "severity", "code"}
     assert record["code"] == code  # a syntax error had no code, no end_col
+
+
+# ---- a task with a required argument, run by another task, is not warned about -----------------
+
+def test_a_task_run_by_another_task_is_not_warned_about():
+    text = ("param base = 6 N\n" + FRAME +
+            "task press(f, t = 0.5 s) {\n"
+            "    move compliantly in f { x: velocity 0 mm/s  y: force f  az: velocity 0 rad/s } until time > t\n}\n"
+            "task both(lo = base, hi) { run press(lo)  run press(hi, t = 1 s) }\nrun both(hi = 12 N)\n")
+    plan = compile_program(text, "t.ctl")
+    # was: "task `press` is not compiled on its own: it is never run at top level ..."
+    assert plan.warnings == [] and len(plan.sequence) == 2
+    lone = compile_program(FRAME + "task lone(f) { run lone2 }\ntask lone2 { }\n", "t.ctl")
+    (warning,) = lone.warnings
+    assert warning.message == "task `lone` is never run and has no default for `f`: it is not compiled"
+    assert warning.hint == "run it (`run lone(f = …)`) or give its arguments defaults"

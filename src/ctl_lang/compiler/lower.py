@@ -694,10 +694,13 @@ class Lowerer:
             run = first_run.get(name)
             values = self._bind_args(task, run, self.params, required=False)
             if values is None:
+                if name in self._run_anywhere():
+                    continue  # run by another task: its moves are compiled where it runs
                 missing = [p.name for p in task.params if p.default is None]
                 self.global_warnings.append(self._warning(
-                    task, f"task `{name}` is not compiled on its own: it is never run at top level and "
-                          f"has no default for {', '.join(f'`{m}`' for m in missing)}"))
+                    task, f"task `{name}` is never run and has no default for "
+                          f"{', '.join(f'`{m}`' for m in missing)}: it is not compiled",
+                    f"run it (`run {name}({missing[0]} = …)`) or give its arguments defaults"))
                 continue
             tasks[name] = self._expand(task, values)
         bare = [m for m in self.top_level if isinstance(m, (ast.MoveStmt, ast.MoveToStmt))]
@@ -709,6 +712,14 @@ class Lowerer:
         elif bare:
             tasks[MAIN_TASK] = [self.visit(m, main_scope) for m in bare]
         return sequence, tasks, flow
+
+    def _run_anywhere(self) -> set[str]:
+        """The tasks some `run` of the program names (at top level, in a task, in a block)."""
+        if self._ran is None:
+            self._ran = {n.task for n in ast.walk(self.checked.program) if isinstance(n, ast.RunStmt)}
+        return self._ran
+
+    _ran: Optional[set] = None
 
     # ---- moves ---------------------------------------------------------------------------------
 
