@@ -232,3 +232,22 @@ def test_move_to_tool_turns_the_way_the_angles_are_written(angles):
     if angles == (0.0, 0.0, 270.0):
         assert turned == pytest.approx(math.radians(270.0), rel=0.01)
         assert final["az"] == pytest.approx(math.radians(270.0), abs=1e-3)
+
+
+# ---- the arm's supervision names the cause ---------------------------------------------------
+
+def test_an_arm_link_against_a_workpiece_is_a_collision_not_a_joint_speed(tmp_path, capsys):
+    # a beam across the forearm: the contact throws the elbow and wrist 1 about in the first
+    # period and the stop said "joint q4 (wrist 1) at 187°/s, over its 180°/s"
+    pytest.importorskip("mujoco")
+    (tmp_path / "beam.xml").write_text('<mujoco><worldbody><geom name="beam" type="box" size="0.02 0.2 0.02" '
+                                       'pos="0.258 0.026 -0.30"/></worldbody></mujoco>')
+    path = tmp_path / "p.ctl"
+    path.write_text('world "beam.xml"\n' + ROBOT.replace("robot {", "robot { arm ur5e")
+                    + "move to world (0 mm, 0 mm, -150 mm) at 50 mm/s\n")
+    rc, out, err = ctl(capsys, "run", path, "--json", "--trace", tmp_path / "t.csv")
+    assert rc == 3, err
+    import json
+    data = json.loads(out)
+    assert data["outcome"] == "stopped"
+    assert data["message"] == "safe stop: link 3 of the arm, moved by joint q3 (elbow), touches `beam`"

@@ -386,6 +386,11 @@ class Ur5eDriver:
 
     def check(self, model, data) -> Optional[tuple[str, str]]:
         """The first supervision fault after a period as ``(kind, message)``, or None."""
+        # a link touching a workpiece first: the contact is the cause of what it does to the
+        # joints (a link started against a workpiece was reported as a joint over its speed)
+        touching = self._collision(model, data)
+        if touching:
+            return ("collision", touching)
         # six numbers each: plain floats are cheaper than numpy here (this runs every period)
         q, qd = data.qpos[self._qs].tolist(), data.qvel[self._ds].tolist()
         for i, (asked, measured) in enumerate(zip(self.q_d.tolist(), q)):
@@ -400,9 +405,6 @@ class Ur5eDriver:
                                              f"over its {math.degrees(JOINT_SPEED[i]):.0f}°/s")
         if self.nearness < SINGULAR_FLOOR or self.departure > DEPARTURE_TOLERANCE:
             return ("singularity", self._singular_message())
-        touching = self._collision(model, data)
-        if touching:
-            return ("collision", touching)
         for what, point in (("flange", data.xpos[self._flange].tolist()), ("flange setpoint", self.p_d.tolist())):
             distance = math.dist(point, self._shoulder)
             if distance > REACH:
