@@ -254,3 +254,18 @@ def test_a_task_run_by_another_task_is_not_warned_about():
     (warning,) = lone.warnings
     assert warning.message == "task `lone` is never run and has no default for `f`: it is not compiled"
     assert warning.hint == "run it (`run lone(f = …)`) or give its arguments defaults"
+
+
+def test_task_option_mistakes_say_what_to_write():
+    text = FRAME + "task press(f, t = 0.5 s) {\n" + MOVE.replace("force 10 N", "force f") + "}\nrun press(5 N)\n"
+    with pytest.raises(CtlError) as info:
+        compile_program_task(text, "nosuch")
+    assert info.value.diagnostics[0].hint == "the tasks are press"  # was "define it with `task NAME { … }`"
+    with pytest.raises(CtlError) as info:
+        compile_program_task(text, "press")
+    assert info.value.diagnostics[0].hint.endswith("with --task, give it as `-p f=…`")
+
+
+def compile_program_task(text: str, task: str):
+    from ctl_lang.compiler import lower
+    return lower(ok(text), {}, task=task)

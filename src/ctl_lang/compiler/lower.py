@@ -567,8 +567,11 @@ class Lowerer:
     def _task_named(self, name: str, node: ast.Node) -> ast.TaskStmt:
         if name not in self.tasks:
             close = difflib.get_close_matches(name, list(self.tasks), n=1)
+            known = f"the tasks are {', '.join(sorted(self.tasks))}" if self.tasks else \
+                "this program has no task: run it without --task"
             self._raise_now(node, f"no task named `{name}`",
-                            f"did you mean `{close[0]}`?" if close else "define it with `task NAME { … }`")
+                            f"did you mean `{close[0]}`?" if close else
+                            (known if node is None else "define it with `task NAME { … }`"))
         return self.tasks[name]
 
     def _bind_args(self, task: ast.TaskStmt, run: Optional[ast.RunStmt], caller: Mapping[str, ex.Value],
@@ -612,7 +615,8 @@ class Lowerer:
                 if not required:
                     return None
                 self._raise_now(run or task, f"`{task.name}` needs a value for its argument `{p.name}`",
-                                f"write `run {task.name}({p.name} = …)` or give it a default")
+                                f"write `run {task.name}({p.name} = …)` or give it a default"
+                                + (f"; with --task, give it as `-p {p.name}=…`" if run is None else ""))
             if p.name not in self.params:
                 override = self._override_value(p.name, value, values)
                 value = override if override is not None else value
