@@ -251,3 +251,21 @@ def test_an_arm_link_against_a_workpiece_is_a_collision_not_a_joint_speed(tmp_pa
     data = json.loads(out)
     assert data["outcome"] == "stopped"
     assert data["message"] == "safe stop: link 3 of the arm, moved by joint q3 (elbow), touches `beam`"
+
+
+@pytest.mark.parametrize("until, hint", [
+    ("mx force > 3 N*mm", "the moment about x is `ax force` (N*mm)"),
+    ("wz velocity > 1 rad/s", "the angular velocity about z is `az velocity` (rad/s)"),
+    ("fz force > 2 N", "the translation along z is `z`: `z force`"),
+])
+def test_a_component_named_as_elsewhere_gets_the_direction_it_means(until, hint):
+    # `until mx force > 3 N*mm` was told "did you mean `x`?"
+    from ctl_lang.check import check
+    from ctl_lang.errors import CtlError
+    from ctl_lang.syntax import parse
+    text = ("world wall3d\n" + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n"
+            + move({"z": "force 5 N"}, until=until))
+    with pytest.raises(CtlError) as caught:
+        check(parse(text, "t.ctl"), text, "t.ctl")
+    hints = [d.hint or "" for d in caught.value.diagnostics]
+    assert any(h.startswith(hint) for h in hints), hints

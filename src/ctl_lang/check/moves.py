@@ -26,6 +26,24 @@ class _Moves:
             return ""
         return "; a world file is spatial when it is MJCF, named `….xml`, and planar otherwise (TOML)"
 
+    def _alias_hint(self, direction: str, quantity: str | None = None) -> str | None:
+        """A hint for a component named as elsewhere: `mx`, `wx`, `rx` (the rotation `ax`) and
+        `fx`, `vx` (the translation `x`); `mx force` was told "did you mean `x`?"."""
+        if len(direction) != 2 or direction[1] not in "xyz":
+            return None
+        axis = direction[1]
+        if direction[0] in "mwr" and f"a{axis}" in self.directions:
+            what = {"force": "the moment about ", "velocity": "the angular velocity about ",
+                    "position": "the angle about ", "displacement": "the rotation about "}.get(quantity or "")
+            if what:
+                unit = {"force": "N*mm", "velocity": "rad/s"}.get(quantity, "rad")
+                return (f"{what}{axis} is `a{axis} {quantity}` ({unit}): the rotations are "
+                        f"{', '.join(d for d in self.directions if d.startswith('a'))}")
+            return f"the rotation about {axis} is `a{axis}`"
+        if direction[0] in "fv" and axis in self.directions:
+            return f"the translation along {axis} is `{axis}`" + (f": `{axis} {quantity}`" if quantity else "")
+        return None
+
     def _known_direction(self, where, direction: str) -> bool:
         if direction in self.directions:
             return True
@@ -36,7 +54,7 @@ class _Moves:
                        code="unknown-direction")
         else:
             self.error(where, f"unknown direction `{direction}`",
-                       _suggest(direction, self.directions, f"the directions are {space}"),
+                       self._alias_hint(direction) or _suggest(direction, self.directions, f"the directions are {space}"),
                        code="unknown-direction")
         return False
 
@@ -185,7 +203,8 @@ class _Moves:
                                      f"the world `{self.world}` is {self.space}: its directions are {space}"
                                      + self._file_space())
             raise DimensionError(f"unknown direction `{m.direction}`", m,
-                                 _suggest(m.direction, self.directions, f"the directions are {space}"))
+                                 self._alias_hint(m.direction, m.quantity)
+                                 or _suggest(m.direction, self.directions, f"the directions are {space}"))
         return measure_dim(m.direction, m.quantity)
 
     def visit_Until(self, node: ast.Until, scope) -> None:
