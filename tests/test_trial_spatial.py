@@ -269,3 +269,21 @@ def test_a_component_named_as_elsewhere_gets_the_direction_it_means(until, hint)
         check(parse(text, "t.ctl"), text, "t.ctl")
     hints = [d.hint or "" for d in caught.value.diagnostics]
     assert any(h.startswith(hint) for h in hints), hints
+
+
+@pytest.mark.parametrize("compliance, where, message, hint", [
+    ("compliance 0.3 mm/N  centre at (0 mm, 0 mm, -60 mm)", (2, 30), "unexpected `centre`",
+     "the compliance centre goes inside the compliance's braces"),
+    ("compliance { x: 0.3 mm/N\n    center at (0 mm, 0 mm, -60 mm) }", (3, 5), "unknown word `center`",
+     "did you mean `centre`?"),
+])
+def test_a_misplaced_or_misspelt_centre_is_told_what_to_write(compliance, where, message, hint):
+    # were "expected `+`, `-`, `arm`, …" and "unexpected `at`, expected `:`"
+    from ctl_lang.errors import CtlError
+    from ctl_lang.syntax import parse
+    text = ("world wall3d\nrobot { " + compliance + " }\nframe f { origin at tool  orientation fixed to tool }\n"
+            + move({"z": "force 5 N"}))
+    with pytest.raises(CtlError) as caught:
+        parse(text, "t.ctl")
+    d = caught.value.diagnostics[0]
+    assert (d.line, d.col) == where and d.message == message and d.hint.startswith(hint), d

@@ -184,6 +184,18 @@ def diagnose(exc: UnexpectedInput, text: str, path: str) -> Diagnostic:
         word, uline, ucol = unit
         return Diagnostic(f"unknown unit `{word}`", uline, ucol, path,
                           hint=_unit_hint(word), end_col=ucol + len(word))
+    elif str(token) == "at" and _prev_name(text, exc) == "center":
+        # `compliance { … center at (…) }`: the word is `centre`
+        match = re.search(r"(center)\s*$", text[: exc.token.start_pos])
+        pos = match.start(1)
+        cline = text.count("\n", 0, pos) + 1
+        ccol = pos - (text.rfind("\n", 0, pos) + 1) + 1
+        return Diagnostic("unknown word `center`", cline, ccol, path,
+                          hint="did you mean `centre`? The compliance centre is `centre at (x, y, z)`",
+                          end_col=ccol + len("center"))
+    elif str(token) == "centre" and "COMPLIANCE" in expected:
+        hint = ("the compliance centre goes inside the compliance's braces: "
+                "`compliance { x: 0.3 mm/N … centre at (0 mm, 0 mm, -60 mm) }`")
     elif label == "unclosed_brace" or ("RBRACE" in expected and token.type in {"MOVE", "TASK", "FRAME", "ROBOT", "PARAM", "RUN", "WORLD"}):
         message = f"unexpected {found}: the block before it is not closed"
         hint = "add the missing `}`; every `{` needs its `}`"
