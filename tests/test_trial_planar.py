@@ -269,3 +269,13 @@ def test_task_option_mistakes_say_what_to_write():
 def compile_program_task(text: str, task: str):
     from ctl_lang.compiler import lower
     return lower(ok(text), {}, task=task)
+
+
+def test_ctl_run_shows_the_hint_of_a_compiler_warning(tmp_path):
+    (tmp_path / "p.ctl").write_text(
+        "world contour { radius = 40 mm }\nframe c { origin at tool  orientation tracked }\n"
+        "move compliantly in c { x: velocity 30 mm/s  y: force 10 N using PI(kp = 0.75, ki = 8.3 /s)"
+        "  az: track on velocity using I(ki = 1 /s) } until { distance > 150 mm => done }\n")
+    done = ctl("run", "p.ctl", "--trace", tmp_path / "t.csv", cwd=tmp_path)
+    assert "warning: contact will be lost on the arcs" in done.stderr
+    assert "hint: go slower than" in done.stderr  # ctl check and compile showed it, ctl run did not

@@ -148,7 +148,8 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
     if warnings:
         print(render(warnings, text), file=sys.stderr)
     for w in plan.warnings:
-        print(f"{path}:{w.line}:{w.col}: warning: {w.message}", file=sys.stderr)
+        print(f"{path}:{w.line}:{w.col}: warning: {w.message}"
+              + (f"\n    hint: {w.hint}" if getattr(w, "hint", None) else ""), file=sys.stderr)
     # An .mcap trace is written from the in-memory trace once the run has ended (also after a
     # safe stop); any other name is streamed as CSV during the run.
     mcap_path = trace_path if trace_path and trace_path.lower().endswith(".mcap") else None
