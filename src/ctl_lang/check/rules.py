@@ -129,7 +129,7 @@ for _key, _why in {"omega": "the identified closed position loop, e.g. `position
 _WORLD_ZERO_WHY = {
     "gap": "the free distance between the tool and the workpiece at the start; 0 = touching",
     "friction": "a Coulomb friction coefficient; 0 for none",
-    "clearance": "the hole's width minus the peg's; 0 = a press fit",
+    "clearance": "the hole's width minus the peg's: above 0, e.g. `0.1 mm`",
     "chamfer": "0 for a hole without chamfers",
     "peg_width": "the peg needs a width, e.g. `30 mm`", "depth": "the hole needs a depth, e.g. `40 mm`",
     "servo_stiffness": "the position servo's stiffness k_pp, e.g. `100 N/mm`",
