@@ -279,3 +279,9 @@ def test_ctl_run_shows_the_hint_of_a_compiler_warning(tmp_path):
     done = ctl("run", "p.ctl", "--trace", tmp_path / "t.csv", cwd=tmp_path)
     assert "warning: contact will be lost on the arcs" in done.stderr
     assert "hint: go slower than" in done.stderr  # ctl check and compile showed it, ctl run did not
+
+
+def test_a_top_level_let_used_in_a_task_says_a_task_does_not_see_it():
+    (record,) = errors(FRAME + "let p = y position\ntask t { move to world (0 mm, p) at 5 mm/s }\nrun t\n")
+    assert record["code"] == "let-order" and (record["line"], record["col"]) == (3, 31)
+    assert record["hint"].startswith("a task does not see the `let`s of the code that runs it")

@@ -163,9 +163,16 @@ class _Names:
                            "a `let` is evaluated when the program reaches it; move it above this use",
                            code="let-order")
             else:
-                self.error(node, f"`{node.id}` (the `let` at line {lets[-1]}) is not visible here",
-                           "a `let` holds for the rest of its own block (task, `retry`, `if` or the top "
-                           "level); write it in the block that uses it", code="let-order")
+                task = next((t for t in self.tasks.values()
+                             if t.span.line <= node.span.line <= t.span.end_line), None)
+                if task is not None and not any(task.span.line <= line <= task.span.end_line for line in lets):
+                    hint = (f"a task does not see the `let`s of the code that runs it (and `run` arguments "
+                            f"are known before the run): take the reading with a `let` inside task `{task.name}`")
+                else:
+                    hint = ("a `let` holds for the rest of its own block (task, `retry`, `if` or the top "
+                            "level); write it in the block that uses it")
+                self.error(node, f"`{node.id}` (the `let` at line {lets[-1]}) is not visible here", hint,
+                           code="let-order")
             return
         later = self.param_lines.get(node.id)
         if later is not None and node.id not in scope:
