@@ -287,3 +287,23 @@ def test_a_misplaced_or_misspelt_centre_is_told_what_to_write(compliance, where,
         parse(text, "t.ctl")
     d = caught.value.diagnostics[0]
     assert (d.line, d.col) == where and d.message == message and d.hint.startswith(hint), d
+
+
+@pytest.mark.parametrize("world, where, message", [
+    ("insertion3d { tilt = (25 deg, 0 deg) }", 29, "`tilt` must be within ±20 deg, got 25 deg"),
+    ("insertion3d { tilt = (3 deg, -21 deg) }", 36, "`tilt` must be within ±20 deg, got -21 deg"),
+    ("contour3d { table_gap = -2 mm }", 31, "`table_gap` cannot be negative, got -2 mm"),
+])
+def test_the_spatial_worlds_limits_are_check_errors_at_the_value(world, where, message):
+    # `ctl check` said ok; `ctl run` then stopped at 1:1 of the world statement
+    from ctl_lang.check import check
+    from ctl_lang.errors import CtlError
+    from ctl_lang.syntax import parse
+    text = f"world {world}\n" + ROBOT + "move to tool (0 mm, 0 mm, 1 mm) at 10 mm/s\n"
+    with pytest.raises(CtlError) as caught:
+        check(parse(text, "t.ctl"), text, "t.ctl")
+    d = caught.value.diagnostics[0]
+    assert (d.line, d.col, d.message) == (1, where, message), d
+    plan = compile_program(f"world {world.replace('25 deg', '19 deg').replace('-21', '-19').replace('-2 mm', '0 mm')}\n"
+                           + ROBOT + "move to tool (0 mm, 0 mm, 1 mm) at 10 mm/s\n", "t.ctl")
+    assert plan.world.name in ("insertion3d", "contour3d")  # the values inside the limits pass

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from typing import Mapping, Optional
 
 from .base import BackendError
-from .worlds import STYLUS_RADIUS, WORLD_PARAMS, contour
+from .worlds import INSERTION3D_TILT_MAX, STYLUS_RADIUS, WORLD_PARAMS, contour
 
 __all__ = ["Scene", "ToolGeom", "build_scene", "world_params", "wall3d", "contour3d", "insertion3d",
            "user_scene"]
@@ -267,8 +267,9 @@ def insertion3d(params: Mapping[str, object]) -> Scene:
         if p[key] < 0:
             raise BackendError(f"insertion3d: `{key}` must be >= 0 mm, got {p[key]:g}")
     tx, ty = p["tilt"]
-    if max(abs(tx), abs(ty)) >= math.radians(20):
-        raise BackendError("insertion3d: `tilt` must be within +-20 deg about each axis")
+    if max(abs(tx), abs(ty)) >= INSERTION3D_TILT_MAX:
+        raise BackendError(f"insertion3d: `tilt` must be within +-{math.degrees(INSERTION3D_TILT_MAX):g} deg "
+                           "about each axis")
     R_HE = _rot_xy(tx, ty)
     # lowest point of the peg's tip face in H: the corner that the tilt lowers most
     drop = max(sum(R_HE[2][i] * c[i] for i in range(2)) for c in

@@ -49,6 +49,7 @@ STYLUS_RADIUS = 2.5  # mm: the 5 mm stylus of the wall and contour worlds
 ARC_STEP = math.radians(1.0)  # longest arc piece: arcs become straight pieces of at most 1 degree
 CONTOUR_RADIUS_MAX = 1000.0  # mm: the contour world's arcs, more than STYLUS_RADIUS and at most this
 INSERTION_TILT_MAX = math.radians(30.0)  # rad: the insertion world's start tilt, |tilt| below this
+INSERTION3D_TILT_MAX = math.radians(20.0)  # rad: insertion3d's start tilt about x and about y, below this
 
 
 class WorldError(CtlRuntimeError, BackendError):

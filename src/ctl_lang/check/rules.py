@@ -128,6 +128,7 @@ for _key, _why in {"omega": "the identified closed position loop, e.g. `position
 #: what a world parameter is, for the hint of a value at or below zero
 _WORLD_ZERO_WHY = {
     "gap": "the free distance between the tool and the workpiece at the start; 0 = touching",
+    "table_gap": "the free distance between the stylus and the table at the start; 0 = touching",
     "friction": "a Coulomb friction coefficient; 0 for none",
     "clearance": "the hole's width minus the peg's: above 0, e.g. `0.1 mm`",
     "chamfer": "0 for a hole without chamfers",
@@ -145,12 +146,13 @@ def _world_wants() -> dict[str, dict[str, Want]]:
     """
     import math
 
-    from ..backends.worlds import CONTOUR_RADIUS_MAX, INSERTION_TILT_MAX, STYLUS_RADIUS, WORLD_PARAMS
+    from ..backends.worlds import (CONTOUR_RADIUS_MAX, INSERTION3D_TILT_MAX, INSERTION_TILT_MAX, STYLUS_RADIUS,
+                                   WORLD_PARAMS)
 
     by_dim = {U.FORCE: FORCE, U.LENGTH: LENGTH, U.ANGLE: ANGLE, U.VELOCITY: VELOCITY,
               U.TIME: DURATION._replace(positive=False), U.DIMENSIONLESS: PLAIN,
               U.STIFFNESS_LINEAR: Want((U.STIFFNESS_LINEAR,), "a stiffness in N/mm", "N/mm")}
-    nonnegative = {"friction", "gap", "chamfer", "disturbance_at"}
+    nonnegative = {"friction", "gap", "table_gap", "chamfer", "disturbance_at"}
     positive = {"clearance", "peg_width", "depth", "servo_stiffness"}
     # the limits the worlds themselves enforce when they are built (open at the ends they exclude)
     bounds = {("contour", "radius"): {
@@ -160,7 +162,11 @@ def _world_wants() -> dict[str, dict[str, Want]]:
               ("insertion", "tilt"): {
                   "high": math.nextafter(INSERTION_TILT_MAX, 0.0),
                   "why": f"the peg starts tilted by less than {math.degrees(INSERTION_TILT_MAX):g} deg "
-                         "either way"}}
+                         "either way"},
+              ("insertion3d", "tilt"): {  # each of the two, about x and about y
+                  "high": math.nextafter(INSERTION3D_TILT_MAX, 0.0),
+                  "why": f"the peg starts tilted by less than {math.degrees(INSERTION3D_TILT_MAX):g} deg "
+                         "about each axis, either way"}}
     return {world: {name: by_dim[spec.dim]._replace(positive=name in positive,
                                                     nonnegative=name in nonnegative,
                                                     zero_why=_WORLD_ZERO_WHY.get(name),
