@@ -285,3 +285,25 @@ def test_a_top_level_let_used_in_a_task_says_a_task_does_not_see_it():
     (record,) = errors(FRAME + "let p = y position\ntask t { move to world (0 mm, p) at 5 mm/s }\nrun t\n")
     assert record["code"] == "let-order" and (record["line"], record["col"]) == (3, 31)
     assert record["hint"].startswith("a task does not see the `let`s of the code that runs it")
+
+
+# ---- contact loss against a receding wall: what the compiler can know -----------------------------
+
+MOVING = "world wall { gap = 3 mm, velocity = 8 mm/s }\n" + FRAME
+
+
+def _loss_warnings(text: str) -> list[str]:
+    return [w.message for w in compile_program(text, "t.ctl").warnings if "contact will be lost" in w.message]
+
+
+def test_a_speed_cap_below_the_wall_speed_warns_of_contact_loss():
+    capped = MOVING + MOVE.replace("force 10 N", "force 10 N using PI limit 5 mm/s")
+    # was no warning (K_vx·F_d = 35 mm/s > 8 mm/s); the run loses contact
+    assert _loss_warnings(capped) == ["contact will be lost: the workpiece moves away at 8 mm/s, faster than "
+                                      "the speed limit 5 mm/s of the force law"]
+    assert _loss_warnings(MOVING + MOVE.replace("force 10 N", "force 10 N using PI limit 20 mm/s")) == []
+
+
+def test_a_setpoint_known_only_at_run_time_is_not_warned_as_zero():
+    text = MOVING + "let p = y position\n" + MOVE.replace("force 10 N", "force 5 N + p / 1 mm * 1 N")
+    assert _loss_warnings(text) == []  # was "... faster than K_vx·F_d = 0 mm/s (eq. 17)"

@@ -1032,11 +1032,15 @@ class Lowerer:
                     # known workpiece motion fed forward (paper §3.5) leaves only the rest as error
                     v0 -= sum(_constant(f.value) for f in move.feedforward if f.direction == name)
                     d.predictions["moving_world_force_error"] = predict.moving_world_force_error(d.K_vx, v0)  # eq. (16)
-                    if v0 > predict.contact_loss_speed(d.K_vx, f_d):
+                    # F_d known before the run (not a `let`); a speed cap bounds the speed it can follow
+                    keep = predict.contact_loss_speed(d.K_vx, f_d, d.speed_limit) if name in steady else None
+                    if keep is not None and v0 > keep:
+                        capped = d.speed_limit is not None and keep < predict.contact_loss_speed(d.K_vx, f_d)
                         warnings.append(self._warning(
                             source, f"contact will be lost: the workpiece moves away at {v0:g} mm/s, faster than "
-                                    f"K_vx·F_d = {predict.contact_loss_speed(d.K_vx, f_d):.3g} mm/s (eq. 17)",
-                            "raise the force or the gains (K_vx)"))
+                                    + (f"the speed limit {keep:.3g} mm/s of the force law" if capped else
+                                       f"K_vx·F_d = {keep:.3g} mm/s (eq. 17)"),
+                            "raise the speed limit" if capped else "raise the force or the gains (K_vx)"))
             elif d.mode == "track" and d.source == "velocity" and not moving:
                 warnings.append(self._warning(
                     source, f"`{name}` tracks on velocity, but every velocity direction of this move is zero: "
