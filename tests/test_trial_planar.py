@@ -307,3 +307,15 @@ def test_a_speed_cap_below_the_wall_speed_warns_of_contact_loss():
 def test_a_setpoint_known_only_at_run_time_is_not_warned_as_zero():
     text = MOVING + "let p = y position\n" + MOVE.replace("force 10 N", "force 5 N + p / 1 mm * 1 N")
     assert _loss_warnings(text) == []  # was "... faster than K_vx·F_d = 0 mm/s (eq. 17)"
+
+
+@pytest.mark.parametrize("statement, what", [
+    ("param a = p", "a param"), ("world wall { gap = p }", "the world"),
+    ("robot { limit force p * 1 N/mm }", "the robot"),
+    ("frame g { origin at tool  orientation fixed to tool  feedforward y p / 1 s }", "a frame"),
+])
+def test_a_let_in_a_statement_fixed_before_the_run_is_misplaced(statement, what):
+    (record,) = errors("let p = y position\n" + statement + "\n")
+    # was "`p` (the `let` at line 1) is not visible here": it is above, in the same block
+    assert record["message"] == f"`p` is a `let`, known only when the program runs; {what} is fixed before the run"
+    assert record["code"] == "misplaced" and record["line"] == 2

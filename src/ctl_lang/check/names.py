@@ -162,6 +162,13 @@ class _Names:
                 self.error(node, f"`{node.id}` is used before its `let` at line {after[0]} is reached",
                            "a `let` is evaluated when the program reaches it; move it above this use",
                            code="let-order")
+            elif self._before_the_run(node) is not None:
+                self.error(node, f"`{node.id}` is a `let`, known only when the program runs; "
+                                 f"{self._before_the_run(node)} is fixed before the run",
+                           "a param is a constant: use the `let` itself where its value is needed "
+                           "(conditions, setpoints, `move to` targets)" if self._before_the_run(node) == "a param"
+                           else "use a param here; a `let` may be used in conditions, setpoints and `move to` targets",
+                           code="misplaced")
             else:
                 task = next((t for t in self.tasks.values()
                              if t.span.line <= node.span.line <= t.span.end_line), None)
@@ -204,6 +211,18 @@ class _Names:
         self.params[node.name] = _Sym(dim, value, node.span.line, "param")
         if value is not None:
             self.param_values[node.name] = value
+
+    def _before_the_run(self, node: ast.Node):
+        """What a top-level statement fixed before the run (a param, the world, the robot, a
+        frame) that holds ``node`` is called, or None."""
+        kinds = {ast.ParamStmt: "a param", ast.WorldStmt: "the world", ast.RobotStmt: "the robot",
+                 ast.FrameStmt: "a frame"}
+        at = node.span.start_pos
+        for statement in self.program.statements:
+            what = kinds.get(type(statement))
+            if what and statement.span.start_pos <= at < statement.span.end_pos:
+                return what
+        return None
 
     def _overridden(self, name: str, written: Value) -> Value:
         """The value ``-p name=…`` gives a param, when it is one of the same kind; else the
