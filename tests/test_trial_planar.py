@@ -319,3 +319,8 @@ def test_a_let_in_a_statement_fixed_before_the_run_is_misplaced(statement, what)
     # was "`p` (the `let` at line 1) is not visible here": it is above, in the same block
     assert record["message"] == f"`p` is a `let`, known only when the program runs; {what} is fixed before the run"
     assert record["code"] == "misplaced" and record["line"] == 2
+
+
+def test_an_until_line_that_can_never_fire_has_a_hint():
+    (warning,) = ok(FRAME + MOVE.replace("until time > 1 s", "until { time < 0 s => next  time > 1 s => done }")).warnings
+    assert warning.code == "never-fires" and "count up from 0" in warning.hint  # had no hint

@@ -223,7 +223,8 @@ class _Moves:
             for line, e in zip(node.lines, ever):
                 if not e:
                     self.warn(line, f"this `until` line can never fire: `{self.source(line.cond)}` is never true",
-                              code="never-fires")
+                              "`time` and `distance` count up from 0 at the move's start; check the comparison's "
+                              "direction (`>` or `<`) and its sign", code="never-fires")
 
     def visit_UntilLine(self, node: ast.UntilLine, scope) -> None:
         self.visit(node.cond, scope)
