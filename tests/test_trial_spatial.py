@@ -307,3 +307,18 @@ def test_the_spatial_worlds_limits_are_check_errors_at_the_value(world, where, m
     plan = compile_program(f"world {world.replace('25 deg', '19 deg').replace('-21', '-19').replace('-2 mm', '0 mm')}\n"
                            + ROBOT + "move to tool (0 mm, 0 mm, 1 mm) at 10 mm/s\n", "t.ctl")
     assert plan.world.name in ("insertion3d", "contour3d")  # the values inside the limits pass
+
+
+def test_ramp_track3d_tracks_the_ramp_of_its_mjcf_world_about_x():
+    # programs/ramp_track3d.ctl: the shipped example of a user MJCF world and of tracking about x
+    pytest.importorskip("mujoco")
+    from pathlib import Path
+    from ctl_lang.backends.mujoco_world import MujocoBackend
+    path = Path(__file__).resolve().parents[1] / "programs" / "ramp_track3d.ctl"
+    plan = compile_program(path.read_text(), str(path))
+    result = execute(plan, MujocoBackend(), base_dir=str(path.parent), watchdog=0)
+    assert result.outcome == "done", result.message
+    tr = result.trace
+    assert math.degrees(tr["tf_ax"][-1]) == pytest.approx(8.0, abs=0.05)
+    assert math.degrees(tr["ax"][-1]) == pytest.approx(8.0, abs=0.1)
+    assert tr["fz"][-1] == pytest.approx(5.0, abs=0.02)
