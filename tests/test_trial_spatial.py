@@ -322,3 +322,16 @@ def test_ramp_track3d_tracks_the_ramp_of_its_mjcf_world_about_x():
     assert math.degrees(tr["tf_ax"][-1]) == pytest.approx(8.0, abs=0.05)
     assert math.degrees(tr["ax"][-1]) == pytest.approx(8.0, abs=0.1)
     assert tr["fz"][-1] == pytest.approx(5.0, abs=0.02)
+
+
+def test_the_compliance_matrix_of_a_world_frame_says_where_the_tool_is_taken(capsys, tmp_path):
+    # a frame at a world point: the matrix is the one with the tool in its start pose (the
+    # runtime recomputes it); the header said "at the move's start", wherever the tool then was
+    path = tmp_path / "p.ctl"
+    frame = "frame w { origin at world (0 mm, 0 mm, 10 mm)  orientation fixed to world (0 deg, 0 deg, 30 deg) }\n"
+    path.write_text("world wall3d\n" + ROBOT + frame
+                    + move({"x": "force 0 N", "y": "force 0 N", "z": "force 5 N", "ay": "velocity 0.1 rad/s"},
+                           frame="w"))
+    rc, out, _ = ctl(capsys, "compile", path)
+    assert rc == 0
+    assert "compliance in the task frame with the tool in its start pose (rows" in out, out

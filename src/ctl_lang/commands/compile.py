@@ -150,11 +150,14 @@ def _coupled(matrix) -> bool:
                for i in range(6) for j in range(6) if i != j)
 
 
-def _matrix_lines(matrix) -> list[str]:
-    """The task-frame compliance as a table (mm/N, rad/(N*mm), and 1/N between them)."""
+def _matrix_lines(matrix, at_world: bool = False) -> list[str]:
+    """The task-frame compliance as a table (mm/N, rad/(N*mm), and 1/N between them);
+    ``at_world``: a frame fixed in the world, whose matrix the compiler takes with the tool in
+    its start pose (the runtime recomputes it where the tool is)."""
     from ..space import SPATIAL
     names = SPATIAL.directions
-    out = ["  compliance in the task frame at the move's start (rows: deflection; columns: force, "
+    when = "with the tool in its start pose" if at_world else "at the move's start"
+    out = [f"  compliance in the task frame {when} (rows: deflection; columns: force, "
            "moment; mm/N, 1/N, rad/(N*mm)); the force block decouples the laws:"]
     out.append("      " + "".join(f"{n:>11}" for n in names))
     for n, row in zip(names, matrix):
@@ -248,7 +251,7 @@ def format_plan(plan) -> str:
             lines.extend(direction_rows(move))
         matrix = getattr(move, "compliance_matrix", None)
         if matrix is not None and _coupled(matrix) and matrix != shown_matrix:
-            lines.extend(_matrix_lines(matrix))
+            lines.extend(_matrix_lines(matrix, "world" in (move.frame.origin, move.frame.orientation)))
             shown_matrix = matrix
         for d in move.directions.values():
             if d.predictions:
