@@ -324,3 +324,10 @@ def test_a_let_in_a_statement_fixed_before_the_run_is_misplaced(statement, what)
 def test_an_until_line_that_can_never_fire_has_a_hint():
     (warning,) = ok(FRAME + MOVE.replace("until time > 1 s", "until { time < 0 s => next  time > 1 s => done }")).warnings
     assert warning.code == "never-fires" and "count up from 0" in warning.hint  # had no hint
+
+
+@pytest.mark.parametrize("measure", ["time < 1 s", "distance > 5 mm", "y displacement > 1 mm"])
+def test_time_distance_displacement_in_an_if_are_warned_about(measure):
+    warnings = ok(FRAME + f"if y force > 1 N and {measure} {{ {MOVE} }}\n").warnings
+    # README: they are 0 where an `if` is decided; `if ... and time < 1 s` was silently always true
+    assert [w.code for w in warnings] == ["constant-if"] and "is always 0 in an `if`" in warnings[0].message

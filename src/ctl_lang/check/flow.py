@@ -7,6 +7,7 @@ from collections import ChainMap
 from typing import Mapping, MutableMapping
 
 from ..syntax import ast
+from ..syntax.printer import expr_text
 from .moves import _views
 from .rules import ANGLE, LENGTH, MEASUREMENT_NAMES, PLAIN, TRANSLATIONS, VELOCITY, _Sym, _head
 
@@ -41,6 +42,12 @@ class _Flow:
             self.error(held, "`for` has no meaning in an `if`: the condition is decided once, when it is reached",
                        "wait in an `until` first, e.g. `until y force > 5 N for 0.2 s`", code="misplaced")
         self.visit(node.cond, scope)
+        for m in (n for n in ast.walk(node.cond) if isinstance(n, ast.Measure)):
+            if m.quantity in ("time", "distance", "displacement"):  # README: 0 where an `if` is decided
+                self.warn(m, f"`{expr_text(m)}` is always 0 in an `if`: it counts from the start of a move",
+                          "an `if` reads the robot as it is when reached: its pose, force and velocity; "
+                          "to act on time or distance, end a move on it (`until time > 2 s`)",
+                          code="constant-if")
         if not self._reads_the_run(node.cond, scope):
             ever, always = _views(node.cond, self, scope)
             truth = "always true" if always else ("always false" if not ever else "fixed before the run")
