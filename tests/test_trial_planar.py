@@ -331,3 +331,8 @@ def test_time_distance_displacement_in_an_if_are_warned_about(measure):
     warnings = ok(FRAME + f"if y force > 1 N and {measure} {{ {MOVE} }}\n").warnings
     # README: they are 0 where an `if` is decided; `if ... and time < 1 s` was silently always true
     assert [w.code for w in warnings] == ["constant-if"] and "is always 0 in an `if`" in warnings[0].message
+
+
+def test_time_in_a_let_is_warned_about():
+    (warning,) = ok("let t0 = time\n").warnings
+    assert warning.code == "constant-let" and warning.message.startswith("`time` is always 0 in a `let`")

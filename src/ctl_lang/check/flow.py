@@ -42,12 +42,7 @@ class _Flow:
             self.error(held, "`for` has no meaning in an `if`: the condition is decided once, when it is reached",
                        "wait in an `until` first, e.g. `until y force > 5 N for 0.2 s`", code="misplaced")
         self.visit(node.cond, scope)
-        for m in (n for n in ast.walk(node.cond) if isinstance(n, ast.Measure)):
-            if m.quantity in ("time", "distance", "displacement"):  # README: 0 where an `if` is decided
-                self.warn(m, f"`{expr_text(m)}` is always 0 in an `if`: it counts from the start of a move",
-                          "an `if` reads the robot as it is when reached: its pose, force and velocity; "
-                          "to act on time or distance, end a move on it (`until time > 2 s`)",
-                          code="constant-if")
+        self._zero_measures(node.cond, "an `if`")
         if not self._reads_the_run(node.cond, scope):
             ever, always = _views(node.cond, self, scope)
             truth = "always true" if always else ("always false" if not ever else "fixed before the run")
@@ -100,7 +95,17 @@ class _Flow:
         dim = None
         if self._allowed(node.value, ramp=False, percent=False, measure=True, place="a `let`"):
             dim = self.dim_of(node.value, scope, self._measure_dim)
+            self._zero_measures(node.value, "a `let`")
         scope[node.name] = _Sym(dim, None, node.span.line, "let")
+
+    def _zero_measures(self, expr: ast.Node, where: str) -> None:
+        """README: `time`, `distance` and `displacement` are 0 where an `if` or a `let` reads them."""
+        for m in (n for n in ast.walk(expr) if isinstance(n, ast.Measure)):
+            if m.quantity in ("time", "distance", "displacement"):
+                self.warn(m, f"`{expr_text(m)}` is always 0 in {where}: it counts from the start of a move",
+                          f"{where} reads the robot as it is when reached: its pose, force and velocity; "
+                          "to act on time or distance, end a move on it (`until time > 2 s`)",
+                          code="constant-if" if where == "an `if`" else "constant-let")
 
 
 
