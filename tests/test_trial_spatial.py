@@ -335,3 +335,19 @@ def test_the_compliance_matrix_of_a_world_frame_says_where_the_tool_is_taken(cap
     rc, out, _ = ctl(capsys, "compile", path)
     assert rc == 0
     assert "compliance in the task frame with the tool in its start pose (rows" in out, out
+
+
+def test_an_mjcf_world_includes_files_from_its_own_folder(tmp_path, capsys):
+    # `<include file="part.xml"/>` was read from the folder ctl ran in: the same program built
+    # its world from its own folder and failed from any other ("Error opening file 'part.xml'")
+    pytest.importorskip("mujoco")
+    (tmp_path / "part.xml").write_text('<mujoco><geom name="table" type="box" size="0.3 0.3 0.01" '
+                                       'pos="0 0 0.0175"/></mujoco>')
+    (tmp_path / "bench.xml").write_text('<mujoco><worldbody><include file="part.xml"/></worldbody></mujoco>')
+    path = tmp_path / "p.ctl"
+    path.write_text('world "bench.xml"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n"
+                    + move({"z": "force 5 N", "ax": "force 0 N*mm", "ay": "force 0 N*mm"},
+                           until="z force > 4 N"))
+    assert tmp_path.resolve() != __import__("pathlib").Path.cwd().resolve()
+    rc, _, err = ctl(capsys, "run", path, "--trace", tmp_path / "t.csv", "--max-time", "3")
+    assert rc == 0, err

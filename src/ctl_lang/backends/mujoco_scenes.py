@@ -329,7 +329,7 @@ def user_scene(path: str, base_dir: Optional[str] = None, params: Optional[Mappi
     """A user's MJCF file: its ``<worldbody>`` holds the workpieces, in metres, in the tool's start frame.
 
     The robot, wrist and stylus (5 mm sphere) are added at the origin. Relative mesh, texture and
-    asset paths are resolved against the file's folder. A missing file, a folder, or XML that does
+    asset paths and the files of its ``<include>`` elements are resolved against the file's folder. A missing file, a folder, or XML that does
     not parse raise :class:`BackendError` naming the file (and line:col for a parse error).
     """
     if params:
@@ -357,6 +357,10 @@ def user_scene(path: str, base_dir: Optional[str] = None, params: Optional[Mappi
     for key in ("meshdir", "texturedir", "assetdir"):
         value = compiler.get(key)
         compiler.set(key, os.path.join(folder, value) if value else folder)
+    for include in root.iter("include"):  # read from the file's folder too, not from where ctl runs
+        name = include.get("file")
+        if name and not os.path.isabs(name):
+            include.set("file", os.path.join(folder, name))
     return Scene(os.path.basename(path), "", ToolGeom("sphere", (STYLUS_RADIUS,)), 0.0, user_root=root)
 
 
