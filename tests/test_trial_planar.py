@@ -336,3 +336,28 @@ def test_time_distance_displacement_in_an_if_are_warned_about(measure):
 def test_time_in_a_let_is_warned_about():
     (warning,) = ok("let t0 = time\n").warnings
     assert warning.code == "constant-let" and warning.message.startswith("`time` is always 0 in a `let`")
+
+
+def _dangling(plan) -> list:
+    data = plan.to_json()
+    return [s for s in data["sequence"]
+            if not any(m["line"] == s["line"] for m in data["tasks"].get(s["task"], {}).get("moves", []))]
+
+
+def test_every_move_of_the_sequence_is_in_tasks_of_the_plan_json():
+    text = ("param base = 6 N\n" + FRAME +
+            "task press(f, t = 0.5 s) {\n"
+            "    move compliantly in f { x: velocity 0 mm/s  y: force f  az: velocity 0 rad/s } until time > t\n}\n"
+            "task both(lo = base, hi) { run press(lo)  run press(hi, t = 1 s) }\nrun both(hi = 12 N)\n")
+    plan = compile_program(text, "t.ctl")
+    # the sequence named task `press`, which `tasks` did not hold (DESIGN §7: tasks.NAME.moves)
+    assert _dangling(plan) == []
+    assert [m["directions"]["y"]["setpoint"] for m in plan.to_json()["tasks"]["press"]["moves"]] == [6.0]
+
+
+@pytest.mark.parametrize("name", ["touch_retry.ctl", "insert_retry.ctl", "peg_retry.ctl", "probe_branch.ctl",
+                                  "contour.ctl", "step_follow.ctl"])
+def test_shipped_programs_have_no_dangling_sequence_entries(name):
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "programs" / name
+    assert _dangling(compile_program(path.read_text(encoding="utf-8"), str(path))) == []

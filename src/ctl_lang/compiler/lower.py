@@ -699,7 +699,15 @@ class Lowerer:
             values = self._bind_args(task, run, self.params, required=False)
             if values is None:
                 if name in self._run_anywhere():
-                    continue  # run by another task: its moves are compiled where it runs
+                    # run by another task: its moves as they first run there (the sequence names
+                    # them by task and line, so `tasks` must hold them)
+                    first: dict[int, MovePlan] = {}
+                    for m in sequence:
+                        if m.task == name:
+                            first.setdefault(m.line, m)
+                    if first:
+                        tasks[name] = list(first.values())
+                    continue
                 missing = [p.name for p in task.params if p.default is None]
                 self.global_warnings.append(self._warning(
                     task, f"task `{name}` is never run and has no default for "
