@@ -11,11 +11,13 @@ import signal
 import stat
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
-from test_hardening import HEAD, a_move, ctl, rejected
+from runtime_fakes import SpringWall
+from test_hardening import HEAD, a_move, compile_text, ctl, rejected
 
 needs_full = pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
 
@@ -123,3 +125,63 @@ def test_a_computation_delay_too_long_to_model_is_an_error():
     text = HEAD.replace("robot { limit force 60 N }", "robot { delay 1e6 s }") + a_move()
     [d] = [d for d in rejected(text) if "computation delay" in d.message]
     assert "at most 20 control periods (0.4 s at 50 Hz)" in d.message and d.line == 2
+
+
+# ---- backends that misbehave in ways the tick loop did not expect --------------------------------
+
+class OddWall(SpringWall):
+    """A SpringWall whose ``read()`` gives ``reading()`` from its tick ``at`` on."""
+
+    def __init__(self, reading, at: int = 5, **kw):
+        super().__init__(wall=2.0, **kw)
+        self.reading, self.at = reading, at
+
+    def read(self):
+        state = super().read()
+        return self.reading(state) if self.k >= self.at else state
+
+
+def _exit(state):
+    raise SystemExit(0)
+
+
+def _hang(state):
+    time.sleep(30)
+
+
+LET = HEAD + "let a = y force\n" + a_move("x: velocity 0 mm/s  y: force a + 5 N  az: velocity 0 rad/s")
+
+
+@pytest.mark.parametrize("text", [HEAD + a_move(), LET], ids=["tick loop", "let"])
+@pytest.mark.parametrize("reading, words", [
+    (lambda s: None, "read() gave no valid reading: None"),
+    (lambda s: s._replace(wrench="x"), "read() gave no valid reading: State("),
+    (lambda s: tuple(s)[:2], "read() gave no valid reading: (0."),
+    (_exit, "the backend called exit(0)"),  # was exit 0 with an empty trace
+    (_hang, "did not answer within 0.5 s"),  # the read of a `let` had no watchdog
+], ids=["None", "str wrench", "short", "SystemExit", "hang"])
+def test_a_reading_that_is_no_state_is_a_safe_stop(tmp_path, text, reading, words):
+    from ctl_lang.runtime import execute
+    backend = OddWall(reading, at=0 if text is LET else 5)
+    trace = tmp_path / "t.csv"
+    r = execute(compile_text(text), backend, trace_path=str(trace), watchdog=0.5)
+    assert r.outcome == "stopped" and words in r.message, r.message
+    assert tuple(backend.commands[-1]) == (0.0, 0.0, 0.0)
+
+
+def test_a_backend_that_hangs_in_close_does_not_hang_the_command(capsys):
+    from ctl_lang.commands.run import close_backend
+
+    class Stuck:
+        def close(self):
+            time.sleep(30)
+    started = time.monotonic()
+    close_backend(Stuck(), "p.ctl", timeout=0.3)
+    assert time.monotonic() - started < 20
+    assert "the backend did not close cleanly" in capsys.readouterr().err
+
+
+def test_a_huge_reading_is_named_in_a_few_digits():
+    from ctl_lang.runtime.supervise import Limits
+    fault = Limits({"force": 60.0}).explain(0.0, 1e308, 0.0, 0.0, 0.0)
+    assert "|F| = 1e+308 N > 60 N" in fault.message

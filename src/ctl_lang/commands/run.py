@@ -176,11 +176,24 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
     finally:
         if bar is not None:
             bar.close()
-        try:
-            backend.close()
-        except Exception:
-            pass
+        close_backend(backend, path)
     return result, plan
+
+
+def close_backend(backend, path: str, timeout: float = 10.0) -> None:
+    """``backend.close()`` under a watchdog: a backend that raises or does not return within
+    ``timeout`` s is reported (the run's outcome stands: its robot was already commanded to
+    stop) instead of failing or hanging the command."""
+    import time
+
+    from ..runtime.supervise import BackendHang, Watchdog
+    try:
+        with Watchdog(timeout) as guard:
+            guard.beat = time.perf_counter()
+            backend.close()
+            guard.beat = 0.0
+    except (Exception, BackendHang) as exc:
+        print(f"{path}: warning: the backend did not close cleanly: {exc}", file=sys.stderr)
 
 
 def _world_problem(exc: BaseException) -> str:

@@ -243,6 +243,8 @@ class _Runner:
             outcome, message, cause = "stopped", str(hang), "backend hang"
         except KeyboardInterrupt:  # Ctrl-C, SIGTERM or SIGHUP (supervise.CtrlC)
             outcome, message, cause = "stopped", self.ctrl_c.describe(), "interrupted"
+        except SystemExit as exc:  # a backend's sys.exit(): it gave up, the robot still stops
+            outcome, message, cause = "stopped", f"the backend called exit({exc.code!r})", "backend error"
         if outcome == "stopped":
             message = "safe stop: " + message
             self._safe_stop(message)
@@ -255,6 +257,20 @@ class _Runner:
         return RunResult(outcome, message, self.moves, trace, cause, self.carry,
                          wall_time=time.perf_counter() - wall0, sim_time=sim, lets=dict(self.lets),
                          executed=self.executed)
+
+    def read_now(self):
+        """One reading outside the tick loop (for an ``if`` or a ``let``) under the same
+        supervision: timed by the watchdog, and a backend that raises is a safe stop."""
+        wd = self.watchdog
+        wd.beat = time.perf_counter()
+        try:
+            return self.backend.read()
+        except Exception as exc:
+            raise Fault("backend error", f"the backend failed in read(): {_describe(exc)}") from None
+        finally:
+            wd.beat = 0.0
+            if wd.fired:
+                raise BackendHang(f"the backend did not answer within {wd.timeout:g} s")
 
     def _pack_trace(self) -> None:
         """Write a block of the trace; a file that fails (disk full, gone) is a safe stop."""
@@ -371,8 +387,12 @@ class _Runner:
                 st = read()
             except Exception as exc:
                 raise Fault("backend error", f"the backend failed in read(): {_describe(exc)}") from None
-            t, (px, py, paz), (wvx, wvy, wwz), (wfx, wfy, wmz), cmd = st[:5]
-            chk = t + px + py + paz + wvx + wvy + wwz + wfx + wfy + wmz
+            try:  # a reading of another shape or of things that are not numbers: a safe stop
+                t, (px, py, paz), (wvx, wvy, wwz), (wfx, wfy, wmz), cmd = st[:5]
+                chk = t + px + py + paz + wvx + wvy + wwz + wfx + wfy + wmz
+                cmd[0] + cmd[1] + cmd[2] + 0.0  # noqa: B018 - numbers, or a TypeError here
+            except Exception:
+                raise malformed_reading(st) from None
             if chk - chk != 0.0:  # nan or inf somewhere in the reading
                 bad = nonfinite_fields((t, px, py, paz, wvx, wvy, wwz, wfx, wfy, wmz))
                 self.last = (t, px, py, paz, wfx, wfy, wmz)
@@ -712,6 +732,14 @@ def _invocation_end(plan, seq, i: int) -> int:
     while j < len(seq) and seq[j].task == move.task and seq[j].line > seq[j - 1].line:
         j += 1
     return j
+
+
+def malformed_reading(state) -> Fault:
+    """The safe stop for a ``read()`` that gave something else than a State of numbers."""
+    text = repr(state)
+    text = text if len(text) <= 120 else text[:117] + "..."
+    return Fault("backend error", f"the backend's read() gave no valid reading: {text} "
+                                  f"(docs/backends.md: a State of numbers)")
 
 
 def _describe(exc: BaseException) -> str:

@@ -117,15 +117,19 @@ class _Walk:
     def reading(self) -> list:
         """The slot list with the robot as it is now: one reading of the backend, in world axes
         (the same whether the program runs whole or entry by entry in the REPL)."""
+        from .executor import malformed_reading
         runner = self.runner
-        state = runner.backend.read()
-        pose, twist, wrench = state[1], state[2], state[3]
+        state = runner.read_now()
         S = runner.S
-        for i, d in enumerate(self.space.directions):
-            S[self.space.slot(d, "force")] = wrench[i]
-            S[self.space.slot(d, "velocity")] = twist[i]
-            S[self.space.slot(d, "position")] = pose[i]
-            S[self.space.slot(d, "displacement")] = 0.0
+        try:
+            pose, twist, wrench = state[1], state[2], state[3]
+            for i, d in enumerate(self.space.directions):
+                S[self.space.slot(d, "force")] = wrench[i] + 0.0
+                S[self.space.slot(d, "velocity")] = twist[i] + 0.0
+                S[self.space.slot(d, "position")] = pose[i] + 0.0
+                S[self.space.slot(d, "displacement")] = 0.0
+        except Exception:
+            raise malformed_reading(state) from None
         S[C.SLOT_TIME] = S[C.SLOT_DISTANCE] = 0.0
         return S
 

@@ -46,9 +46,10 @@ from ..errors import CtlRuntimeError, Diagnostic
 from ..space import PERPENDICULAR, SPATIAL
 from . import conditions as C
 from .executor import (MoveResult, _feedforward, _force_out, _Runner, _describe, _representative, _setpoint,
+                       malformed_reading,
                        _uses, _velocity_out)
 from .laws import make_force_law, make_track_law
-from .supervise import BackendHang, Fault
+from .supervise import BackendHang, Fault, amount
 from .tracking import make_estimator
 from .trace import BLOCK
 
@@ -217,12 +218,17 @@ class SpatialRunner(_Runner):
                 raise Fault(fault.kind, fault.message) from None
             except Exception as exc:
                 raise Fault("backend error", f"the backend failed in read(): {_describe(exc)}") from None
-            t = st[0]
-            pose, tw, wr = st[1], st[2], st[3]
-            px, py, pz, pax, pay, paz = pose
-            vx, vy, vz, wx, wy, wz = tw
-            fx, fy, fz, mx, my, mz = wr
-            chk = t + px + py + pz + pax + pay + paz + vx + vy + vz + wx + wy + wz + fx + fy + fz + mx + my + mz
+            try:  # a reading of another shape or of things that are not numbers: a safe stop
+                t = st[0]
+                pose, tw, wr = st[1], st[2], st[3]
+                px, py, pz, pax, pay, paz = pose
+                vx, vy, vz, wx, wy, wz = tw
+                fx, fy, fz, mx, my, mz = wr
+                chk = t + px + py + pz + pax + pay + paz + vx + vy + vz + wx + wy + wz + fx + fy + fz + mx + my + mz
+                c = st[4]
+                c[0] + c[1] + c[2] + c[3] + c[4] + c[5] + 0.0  # noqa: B018 - numbers, or a TypeError here
+            except Exception:
+                raise malformed_reading(st) from None
             if chk - chk != 0.0:  # nan or inf somewhere in the reading
                 values = (t, *pose, *tw, *wr)
                 bad = [n for n, v in zip(_STATE6_FIELDS, values) if not math.isfinite(v)]
@@ -479,11 +485,11 @@ class SpatialRunner(_Runner):
 def _explain6(lim, wrench, twist) -> Fault:
     """The fault of a spatial reading beyond a limit."""
     fx, fy, fz, mx, my, mz = wrench
-    f = math.sqrt(fx * fx + fy * fy + fz * fz)
+    f = math.hypot(fx, fy, fz)  # no overflow to inf for a reading near 1e308
     if f > lim.force:
-        return Fault("force limit", f"force limit exceeded: |F| = {f:.1f} N > {lim.force:g} N")
-    m = math.sqrt(mx * mx + my * my + mz * mz)
+        return Fault("force limit", f"force limit exceeded: |F| = {amount(f)} N > {lim.force:g} N")
+    m = math.hypot(mx, my, mz)
     if m > lim.torque:
-        return Fault("torque limit", f"torque limit exceeded: |M| = {m:.1f} N*mm > {lim.torque:g} N*mm")
+        return Fault("torque limit", f"torque limit exceeded: |M| = {amount(m)} N*mm > {lim.torque:g} N*mm")
     v = math.sqrt(twist[0] ** 2 + twist[1] ** 2 + twist[2] ** 2)
-    return Fault("velocity limit", f"velocity limit exceeded: |v| = {v:.1f} mm/s > {lim.velocity:g} mm/s")
+    return Fault("velocity limit", f"velocity limit exceeded: |v| = {amount(v)} mm/s > {lim.velocity:g} mm/s")

@@ -56,6 +56,12 @@ from ..stopsignals import (STOP_SIGNALS, _note, _raise_interrupt, install_stop_s
                            signal_label, termination_signal)
 
 
+def amount(value: float) -> str:
+    """A measured magnitude in a stop's message: one decimal, or three digits and an exponent
+    for a reading far out of range (1e308 N was printed with its 309 digits)."""
+    return f"{value:.1f}" if abs(value) < 1e9 else f"{value:.3g}"
+
+
 class Fault(Exception):
     """A reason for a safe stop found by the executor: ``kind`` (short) and ``message`` (for people)."""
 
@@ -89,14 +95,14 @@ class Limits:
         """The fault for a reading that exceeds a limit, or None (called only when one did)."""
         f = math.hypot(fx, fy)
         if f > self.force:
-            return Fault("force limit", f"force limit exceeded: |F| = {f:.1f} N > {self.force:g} N")
+            return Fault("force limit", f"force limit exceeded: |F| = {amount(f)} N > {self.force:g} N")
         if abs(mz) > self.torque:
             return Fault("torque limit",
-                         f"torque limit exceeded: |mz| = {abs(mz):.1f} N*mm > {self.torque:g} N*mm")
+                         f"torque limit exceeded: |mz| = {amount(abs(mz))} N*mm > {self.torque:g} N*mm")
         v = math.hypot(vx, vy)
         if v > self.velocity:
             return Fault("velocity limit",
-                         f"velocity limit exceeded: |v| = {v:.1f} mm/s > {self.velocity:g} mm/s")
+                         f"velocity limit exceeded: |v| = {amount(v)} mm/s > {self.velocity:g} mm/s")
         return None
 
 
