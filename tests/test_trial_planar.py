@@ -361,3 +361,10 @@ def test_shipped_programs_have_no_dangling_sequence_entries(name):
     from pathlib import Path
     path = Path(__file__).resolve().parents[1] / "programs" / name
     assert _dangling(compile_program(path.read_text(encoding="utf-8"), str(path))) == []
+
+
+def test_a_wrong_kind_of_override_is_hinted_as_the_program_writes_the_param():
+    with pytest.raises(CtlError) as info:
+        compile_program("param t0 = 2 deg\nworld insertion { tilt = t0 }\n", "t.ctl", {"t0": "3 N"})
+    # was "write the value in rad, e.g. -p 't0=0.0349066 rad'"
+    assert info.value.diagnostics[0].hint == "write it as the program does, e.g. -p 't0=2 deg'"

@@ -282,9 +282,21 @@ class Lowerer:
         if current is not None and value.dim != current.dim:
             raise CtlUnitError(Diagnostic(
                 f"-p {name}={text}: `{name}` is {describe(current.dim)}, got {describe(value.dim)}",
-                file="<command line>", hint=f"write the value in {_unit_of(current.dim)}, "
-                                            f"e.g. -p '{name}={format_quantity(current.magnitude, current.dim)}'"))
+                file="<command line>",
+                hint=(f"write it as the program does, e.g. -p '{name}={self._written(name)}'" if self._written(name)
+                      else f"write the value in {_unit_of(current.dim)}, "
+                           f"e.g. -p '{name}={format_quantity(current.magnitude, current.dim)}'")))
         return value
+
+    def _written(self, name: str) -> Optional[str]:
+        """The value of param ``name`` as the program writes it, when it is a plain literal
+        (`2 deg`, not `0.0349066 rad`), for a hint."""
+        for st in self.checked.program.statements:
+            if isinstance(st, ast.ParamStmt) and st.name == name:
+                value = st.value.operand if isinstance(st.value, ast.Neg) else st.value
+                if isinstance(value, ast.Quantity) and self.text:
+                    return " ".join(self.text[st.value.span.start_pos:st.value.span.end_pos].split()) or None
+        return None
 
     def _check_overrides_known(self, task_args: Iterable[str]) -> None:
         known = set(self.params) | set(task_args)
