@@ -104,6 +104,15 @@ def test_sweep_outputs_that_cannot_be_written_are_clean_errors(tmp_path):
     assert r.returncode == 2 and "cannot write d2/sweep.csv: No space left on device" in r.stderr
 
 
+def test_reproduce_checks_its_folder_before_the_runs(tmp_path):
+    (tmp_path / "afile").write_text("")
+    r = ctl("reproduce", "--quick", "--claims", "1", "--no-figures", "--out", "afile", cwd=tmp_path)
+    assert r.returncode == 2 and "--out afile: is a file, not a folder" in r.stderr  # was exit 4
+    (tmp_path / "d" / "report.md").mkdir(parents=True)  # found only after every run, before
+    r = ctl("reproduce", "--quick", "--claims", "1", "--no-figures", "--out", "d", cwd=tmp_path)
+    assert r.returncode == 2 and "report.md there is a folder" in r.stderr
+
+
 def test_identify_checks_its_plot_like_ctl_run(tmp_path):
     r = ctl("identify", "/work/none.csv", "--plot", tmp_path, cwd=tmp_path)
     assert r.returncode == 2 and "is a folder" in r.stderr  # before reading the trace

@@ -25,7 +25,7 @@ import sys
 
 from ..errors import CtlError, Diagnostic
 
-__all__ = ["read_program", "read_stdin", "open_regular", "replace_file", "decode_program", "output_path", "parse_overrides",
+__all__ = ["read_program", "read_stdin", "open_regular", "replace_file", "output_folder", "decode_program", "output_path", "parse_overrides",
            "print_json", "strict_json", "seed_value", "seconds_value", "MAX_PROGRAM_BYTES"]
 
 #: The largest program read (bytes): far above any real program (a 100,000-line one is about
@@ -121,6 +121,29 @@ def output_path(path: str, what: str = "output") -> str:
         raise CtlError(Diagnostic(f"{where} {path}: the folder {folder} cannot be written "
                                   "(permission denied)", file="<command line>"))
     return full
+
+
+def output_folder(path: str, option: str, names: tuple[str, ...] = ()) -> str:
+    """``path`` as the folder a command writes its files ``names`` into, made when missing,
+    checked before any work starts: a file, a folder that cannot be made, or one of ``names``
+    that is a folder there is a :class:`CtlError` (exit 2) naming ``option`` (``--out``)."""
+    where = f"{option} {path}"
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise CtlError(Diagnostic(f"{where}: is a file, not a folder", file="<command line>",
+                                  hint=f"{option} names the folder the files are written to"))
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise CtlError(Diagnostic(f"{where}: cannot make the folder: {exc.strerror or exc}",
+                                  file="<command line>")) from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise CtlError(Diagnostic(f"{where}: the folder cannot be written (permission denied)",
+                                  file="<command line>"))
+    for name in names:
+        if os.path.isdir(os.path.join(path, name)):
+            raise CtlError(Diagnostic(f"{where}: {name} there is a folder", file="<command line>",
+                                      hint=f"remove it, or give another {option}"))
+    return path
 
 
 def replace_file(path: str, text: str) -> None:

@@ -35,7 +35,7 @@ def handle(args) -> int:
     from ..errors import CtlError, Diagnostic
     from ..reproduce import reproduce, select_claims
     from ..reproduce.report import summary_line, terminal_table
-    from .common import print_json
+    from .common import output_folder, print_json
 
     ids = [s.strip() for s in args.claims.split(",") if s.strip()] if args.claims else None
     if args.workers is not None and args.workers < 1:
@@ -46,6 +46,8 @@ def handle(args) -> int:
         from ..reproduce.claims import claim_ids
         raise CtlError(Diagnostic(f"--claims: no claim {exc.args[0]}", file="<command line>",
                                   hint="claims are " + ", ".join(claim_ids()))) from None
+    if args.out is not None:  # before the runs: a bad folder found after them lost minutes of work
+        output_folder(args.out, "--out", ("report.md",))
     result = reproduce(args.out, quick=args.quick, workers=args.workers, claim_ids=ids,
                        figures=not args.no_figures)
     if args.json:
