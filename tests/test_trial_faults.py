@@ -194,3 +194,48 @@ def test_a_huge_reading_is_named_in_a_few_digits():
     from ctl_lang.runtime.supervise import Limits
     fault = Limits({"force": 60.0}).explain(0.0, 1e308, 0.0, 0.0, 0.0)
     assert "|F| = 1e+308 N > 60 N" in fault.message
+
+
+# ---- a signal while the outputs are written, and after the exit code is decided ----------------
+
+def _restoring_signals():
+    return {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="POSIX signals")
+def test_a_sigterm_while_the_mcap_trace_is_written_keeps_the_file_whole(tmp_path, prog, monkeypatch, capsys):
+    from ctl_lang import cli
+    from ctl_lang.commands import run as run_command
+    from ctl_lang.runtime.mcap_trace import read_mcap_columns
+    real = run_command._write_mcap
+
+    def interrupted(*args):
+        os.kill(os.getpid(), signal.SIGTERM)  # halfway, this left a file no reader could open
+        real(*args)
+    monkeypatch.setattr(run_command, "_write_mcap", interrupted)
+    saved = _restoring_signals()
+    try:
+        code = cli.main(["run", str(prog), "--trace", str(tmp_path / "t.mcap")])
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)
+    assert code == 3 and "interrupted (SIGTERM)" in capsys.readouterr().err
+    columns, _events = read_mcap_columns(str(tmp_path / "t.mcap"))
+    assert len(columns["t"]) > 5
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="POSIX signals")
+def test_a_late_signal_cannot_kill_a_command_that_is_exiting(monkeypatch):
+    # the interpreter's shutdown puts SIG_DFL back for Python-handled signals: a SIGTERM then
+    # killed `ctl run` (exit -15) after it had finished; an ignored signal stays ignored
+    from ctl_lang import cli
+    monkeypatch.setattr(cli, "main", lambda argv=None: 0)
+    saved = _restoring_signals()
+    try:
+        with pytest.raises(SystemExit) as info:
+            cli.entry()
+        assert info.value.code == 0
+        assert all(signal.getsignal(s) is signal.SIG_IGN for s in (signal.SIGTERM, signal.SIGHUP))
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)

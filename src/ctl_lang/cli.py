@@ -16,7 +16,7 @@ import errno
 import os
 import sys
 
-from .stopsignals import install_stop_signals  # first and light: see main()
+from .stopsignals import ignore_stop_signals, install_stop_signals  # first and light: see main()
 
 __all__ = ["main", "EXIT_OK", "EXIT_FAIL", "EXIT_REJECTED", "EXIT_SAFE_STOP", "EXIT_INTERNAL"]
 
@@ -135,7 +135,12 @@ def _drop_stdout() -> None:
 
 
 def entry() -> None:
-    sys.exit(main())
+    code = main()
+    # The exit code is decided: the interpreter's shutdown (which puts the default action back
+    # for the signals Python handled, and takes a while to unload numpy, matplotlib, MuJoCo)
+    # must not turn a late SIGTERM into death by the signal.
+    ignore_stop_signals()
+    sys.exit(code)
 
 
 if __name__ == "__main__":

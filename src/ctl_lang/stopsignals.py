@@ -12,7 +12,8 @@ from __future__ import annotations
 import signal
 import threading
 
-__all__ = ["STOP_SIGNALS", "install_stop_signals", "signal_label", "termination_signal"]
+__all__ = ["STOP_SIGNALS", "install_stop_signals", "ignore_stop_signals", "signal_label",
+           "termination_signal"]
 
 #: The signals that stop a run safely: Ctrl-C, a polite kill, a hang-up of the terminal.
 STOP_SIGNALS: tuple[int, ...] = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
@@ -63,5 +64,21 @@ def install_stop_signals(over_ignored: bool = True) -> None:
         try:
             if over_ignored or signal.getsignal(signum) is not signal.SIG_IGN:
                 signal.signal(signum, _raise_interrupt)
+        except (ValueError, OSError):
+            pass
+
+
+def ignore_stop_signals() -> None:
+    """Ignore the stop signals from now on (a command that has its exit code, about to exit).
+
+    Not a mask: a signal sent to the process goes to any thread that does not block it (numpy's
+    worker threads), and the interpreter's shutdown puts the default action back for every
+    signal Python handled, so a late SIGTERM killed the process. An ignored one stays ignored.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for signum in STOP_SIGNALS:
+        try:
+            signal.signal(signum, signal.SIG_IGN)
         except (ValueError, OSError):
             pass

@@ -170,7 +170,11 @@ def run_file(path: str, *, overrides=None, task=None, seed=0, backend_name=None,
         if timer is not None:
             result.timing = timer.timing()  # read by format_result and --json
         if mcap_path:
-            _write_mcap(result, plan, mcap_path, backend_name, seed)
+            from ..runtime.supervise import CtrlC, signal_label
+            with CtrlC() as held:  # a signal now is noted: the file is written whole first
+                _write_mcap(result, plan, mcap_path, backend_name, seed)
+            if held.requested:  # (a SIGTERM halfway left an MCAP file no reader could open)
+                raise KeyboardInterrupt(signal_label(held.signum))
     except BackendError as exc:  # the world could not be built: point at the `world` statement
         raise CtlRuntimeError(_at_world(checked.program, _world_problem(exc), path), source=text) from None
     finally:
