@@ -239,3 +239,11 @@ def test_a_late_signal_cannot_kill_a_command_that_is_exiting(monkeypatch):
     finally:
         for s, handler in saved.items():
             signal.signal(s, handler)
+
+
+@needs_full
+def test_an_mcap_trace_on_a_full_disk_is_a_safe_stop_like_a_csv_one(tmp_path, prog):
+    (tmp_path / "full.mcap").symlink_to("/dev/full")
+    r = ctl("run", prog, "--trace", tmp_path / "full.mcap", cwd=tmp_path)
+    assert r.returncode == 3, r.stderr  # was exit 0, with `trace: None`
+    assert "safe stop: cannot write the trace" in r.stderr and "trace: not written" in r.stdout

@@ -234,8 +234,10 @@ def _write_mcap(result, plan, path: str, backend_name: str, seed: int) -> None:
                    {"program": plan.source, "world": world, "backend": backend_name,
                     "seed": seed, "ctl_lang": __version__, "outcome": result.outcome})
     except OSError as exc:  # the run happened: say that its trace could not be kept, not crash
-        print(f"{plan.source}: warning: could not write the trace {path}: "
-              f"{exc.strerror or exc}", file=sys.stderr)
+        why = f"cannot write the trace {path}: {exc.strerror or exc}"
+        print(f"{plan.source}: warning: {why}", file=sys.stderr)
+        if result.outcome == "done":  # as for a CSV trace that fails at its end: exit 3
+            result.outcome, result.message, result.cause = "stopped", "safe stop: " + why, "trace error"
         return
     result.trace.path = path
 
