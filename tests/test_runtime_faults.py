@@ -40,6 +40,18 @@ def test_force_limit(tmp_path):
     r = execute(p, backend, trace_path=path)
     assert_safe_stop(r, backend, "force limit", ["force limit", "30 N"], path)
     assert r.moves[-1].final["fy"] > 30.0
+    # the reading that stopped the run is the trace's last row, marked, with zero commanded
+    on_disk = read_csv(path)
+    assert on_disk["fy"][-1] == pytest.approx(r.moves[-1].final["fy"]) and on_disk["fy"][-2] <= 30.0
+    assert (on_disk["vx"][-1], on_disk["vy"][-1], on_disk["wz"][-1]) == (0.0, 0.0, 0.0)
+
+
+def test_time_limit_keeps_the_last_reading(tmp_path):
+    path = str(tmp_path / "t.csv")
+    r = execute(press_plan(), SpringWall(wall=20.0), trace_path=path, max_time=1.0)
+    assert r.outcome == "stopped" and r.cause == "time limit"
+    on_disk = read_csv(path)
+    assert on_disk["t"][-1] > 1.0 >= on_disk["t"][-2] and on_disk.marks[len(on_disk) - 1] == "stopped"
 
 
 def test_velocity_and_torque_limits():

@@ -241,3 +241,26 @@ def test_feedforward_in_six_directions_in_frame_and_world_axes():
     assert tr["y"][-1] == pytest.approx(4.0 * t, rel=1e-6)  # frame x = world y (turned 90° about z)
     assert tr["z"][-1] == pytest.approx(5.0 * t, rel=1e-6)  # 2 mm/s commanded + 3 mm/s in world
     assert tr["ax"][-1] == pytest.approx(0.1 * t, rel=1e-6)
+
+
+def test_the_reading_that_trips_a_limit_is_the_last_row_of_the_trace():
+    # a force of 40 N in z against a 30 N limit, from the third tick: the stopping reading (40 N)
+    # must be in the trace, marked, with zero commanded, not only the tick before it
+    plan = compile_program(program(FREE, until="time > 1 s").replace("rate 100 Hz", "rate 100 Hz\n    limit force 30 N"),
+                           "t.ctl")
+    backend = NullBackend()
+    from ctl_lang.backends.base import BackendOptions
+    backend.reset(BackendOptions(robot=plan.robot, world=plan.world))
+    original = backend.read
+
+    def pressed():
+        s = original()
+        return s._replace(wrench=(0.0, 0.0, 40.0 if s.t > 0.015 else 0.0, 0.0, 0.0, 0.0))
+    backend.read = pressed
+    backend.reset = lambda options: None
+    result = execute(plan, backend, watchdog=0)
+    assert result.cause == "force limit"
+    trace = result.trace
+    assert trace["fz"][-1] == 40.0 and trace["fz"][-2] == 0.0
+    assert trace.marks[len(trace) - 1] == "stopped"
+    assert all(trace[c][-1] == 0.0 for c in ("vx", "vy", "vz", "wx", "wy", "wz"))  # commanded

@@ -398,11 +398,6 @@ class _Runner:
                 self.last = (t, px, py, paz, wfx, wfy, wmz)
                 raise Fault("non-finite reading", f"non-finite reading from the backend: "
                             f"{', '.join(bad)} at t = {t if math.isfinite(t) else self._t_guess():.3f} s")
-            if wfx * wfx + wfy * wfy > fmax2 or abs(wmz) > tmax or wvx * wvx + wvy * wvy > vmax2:
-                self.last = (t, px, py, paz, wfx, wfy, wmz)
-                if self._current is None:
-                    self._current = (index, move, t)
-                raise lim.explain(wfx, wfy, wmz, wvx, wvy)
             if t0 is None:  # first tick of the move
                 t0 = t
                 if self.t_first is None:
@@ -412,9 +407,6 @@ class _Runner:
                     tfaz = paz
                 lpx, lpy, paz0 = px, py, paz
                 lox, loy = (px, py) if origin_tool else (ox0, oy0)
-            if t > t_limit:
-                self.last = (t, px, py, paz, wfx, wfy, wmz)
-                raise Fault("time limit", f"the run went beyond its time limit of {t_limit:g} s")
             # 2. the task frame and the measurements in it
             if follow_tool:
                 tfaz = paz
@@ -441,6 +433,15 @@ class _Runner:
             lox, loy = ox, oy
             tm = t - t0
             S[0:14] = (tm, dist, fx, fy, mz, mvx, mvy, wwz, px, py, paz, dx, dy, paz - paz0)
+            # supervision of the reading: a limit or the time limit stops the run here, and the
+            # reading that stopped it is the trace's last row (commanding zero, as the stop does)
+            if wfx * wfx + wfy * wfy > fmax2 or abs(wmz) > tmax or wvx * wvx + wvy * wvy > vmax2 or t > t_limit:
+                self.last = (t, px, py, paz, wfx, wfy, wmz)
+                append((t, mi, line, px, py, paz, ox, oy, tfaz, fx, fy, mz, 0.0, 0.0, 0.0,
+                        mvx, mvy, wwz, SP[0], SP[1], SP[2], S[14], dist, cmd[0], cmd[1], cmd[2]))
+                if t <= t_limit:
+                    raise lim.explain(wfx, wfy, wmz, wvx, wvy)
+                raise Fault("time limit", f"the run went beyond its time limit of {t_limit:g} s")
             # 3. the directions
             ux = out_x(tm)
             uy = out_y(tm)

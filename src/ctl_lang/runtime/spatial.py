@@ -63,7 +63,21 @@ _STATE6_FIELDS = ("t", "pose.x", "pose.y", "pose.z", "pose.ax", "pose.ay", "pose
                   "twist.vx", "twist.vy", "twist.vz", "twist.wx", "twist.wy", "twist.wz",
                   "wrench.fx", "wrench.fy", "wrench.fz", "wrench.mx", "wrench.my", "wrench.mz")
 _RECOMPUTE = 1e-3  # the frame turned this much against the tool: recompute the compliance
-_TWO_PI = 2.0 * math.pi
+_PI, _TWO_PI = math.pi, 2.0 * math.pi
+
+
+def _frame_angles(R, previous) -> tuple:
+    """The fixed-axis angles of the frame ``R``, each unwrapped next to the last tick's: a turn
+    past 180° reads 181°, not -179°, as the tool's pose does."""
+    a0, a1, a2 = to_xyz(R)  # within ±pi
+    q0, q1, q2 = previous
+    if a0 - q0 > _PI or q0 - a0 > _PI:
+        a0 = _unwrap(a0, q0)
+    if a1 - q1 > _PI or q1 - a1 > _PI:
+        a1 = _unwrap(a1, q1)
+    if a2 - q2 > _PI or q2 - a2 > _PI:
+        a2 = _unwrap(a2, q2)
+    return a0, a1, a2
 
 
 def _unwrap(angle: float, previous: float) -> float:
@@ -147,7 +161,7 @@ class SpatialRunner(_Runner):
         read, command, step = backend.read, backend.command, backend.step
         wd, lim, trace, ctrl_c = self.watchdog, self.limits, self.trace, self.ctrl_c
         perf = time.perf_counter
-        sqrt, pi = math.sqrt, math.pi
+        sqrt = math.sqrt
         dirs = move.directions
         for d in _DIRS:
             if d not in dirs:
@@ -235,12 +249,6 @@ class SpatialRunner(_Runner):
                 self.last = (t, *pose, *wr)
                 raise Fault("non-finite reading", f"non-finite reading from the backend: {', '.join(bad)} "
                             f"at t = {t if math.isfinite(t) else self._t_guess():.3f} s")
-            if (fx * fx + fy * fy + fz * fz > fmax2 or mx * mx + my * my + mz * mz > tmax2
-                    or vx * vx + vy * vy + vz * vz > vmax2):
-                self.last = (t, *pose, *wr)
-                if self._current is None:
-                    self._current = (index, move, t)
-                raise _explain6(lim, wr, tw)
             R = st[6] if len(st) > 6 else None
             if R is None or len(R) != 9:
                 R = from_xyz(pax, pay, paz)
@@ -255,9 +263,6 @@ class SpatialRunner(_Runner):
                     tf_prev = (pax, pay, paz)
                 lp = (px, py, pz)
                 lo = lp if origin_tool else o0
-            if t > t_limit:
-                self.last = (t, *pose, *wr)
-                raise Fault("time limit", f"the run went beyond its time limit of {t_limit:g} s")
             # 2. the task frame and the measurements in it
             if follow_tool:
                 Rtf = R
@@ -310,6 +315,18 @@ class SpatialRunner(_Runner):
             S[s_pos:s_pos + 6] = pose
             if need_disp:
                 S[s_disp:s_disp + 6] = disp
+            # supervision of the reading: a limit or the time limit stops the run here, and the
+            # reading that stopped it is the trace's last row (commanding zero, as the stop does)
+            if (fx * fx + fy * fy + fz * fz > fmax2 or mx * mx + my * my + mz * mz > tmax2
+                    or vx * vx + vy * vy + vz * vz > vmax2 or t > t_limit):
+                self.last = (t, *pose, *wr)
+                joints = st[7] if len(st) > 7 and st[7] else _NO_JOINTS
+                append((t, mi, line, px, py, pz, pax, pay, paz, ox, oy, oz, *_frame_angles(Rtf, tf_prev),
+                        tfx, tfy, tfz, tmx, tmy, tmz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        mvx, mvy, mvz, mwx, mwy, mwz, *SP, S[s_theta], dist, *st[4], *joints))
+                if t <= t_limit:
+                    raise _explain6(lim, wr, tw)
+                raise Fault("time limit", f"the run went beyond its time limit of {t_limit:g} s")
             # 3. the directions (force laws give a rate of force; decoupled below)
             for i in range(6):
                 u[i] = outs[i](tm)
@@ -389,15 +406,7 @@ class SpatialRunner(_Runner):
                 raise Fault(fault.kind, fault.message) from None
             except Exception as exc:
                 raise Fault("backend error", f"the backend failed in command(): {_describe(exc)}") from None
-            a0, a1, a2 = to_xyz(Rtf)  # within ±pi: unwrapped next to the last tick's (a turn past
-            q0, q1, q2 = tf_prev      # 180° reads 181°, not -179°, as the tool's pose does)
-            if a0 - q0 > pi or q0 - a0 > pi:
-                a0 = _unwrap(a0, q0)
-            if a1 - q1 > pi or q1 - a1 > pi:
-                a1 = _unwrap(a1, q1)
-            if a2 - q2 > pi or q2 - a2 > pi:
-                a2 = _unwrap(a2, q2)
-            tf_angles = tf_prev = (a0, a1, a2)
+            tf_angles = tf_prev = _frame_angles(Rtf, tf_prev)
             if turning and (fwx or fwy or fwz):
                 Rtf = mul(Rtf, exp(T * fwx, T * fwy, T * fwz))
                 if not ticks & 255:
