@@ -22,8 +22,9 @@ def test_approach_speed_is_k_vx_times_the_force_setpoint():
     r = execute(plan(approach()), SpringWall(wall=200.0), max_time=2.0)
     assert r.outcome == "stopped" and r.cause == "time limit"
     tr = r.trace
-    late = tr["t"] > 1.0
+    late = (tr["t"] > 1.0) & (tr["t"] <= 2.0)  # the last row is the stop's reading (commanded 0)
     assert np.allclose(tr["vy"][late], C0 * 11.0 * 10.0)
+    assert tr["t"][-1] > 2.0 and tr["vy"][-1] == 0.0
     assert np.mean(tr["mvy"][late]) == pytest.approx(C0 * 11.0 * 10.0, rel=0.01)
 
 
