@@ -338,7 +338,7 @@ def test_move_to_in_the_spatial_loop():
 def test_compile_json_shows_the_target_and_its_ends():
     plan = compile_program("move to tool (0 mm, -2 mm, 0 deg) at 20 mm/s\n")
     move = plan.to_json()["tasks"]["main"]["moves"][0]
-    assert move["target"] == {"frame": "tool", "values": ["0 mm", "-2 mm", "0 rad"], "speed": 20.0}
+    assert move["target"] == {"frame": "tool", "values": ["0 mm", "-2 mm", "0 deg"], "speed": 20.0}
     assert [u["condition"] for u in move["until"]] == ["on the pose", "not on the pose in time"]
     assert all(d["mode"] == "velocity" for d in move["directions"].values())
 

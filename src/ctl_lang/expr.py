@@ -239,7 +239,10 @@ def _evaluate(expr: ast.Node, values: Mapping[str, Value]) -> Value:
 
 def _literal(value: Value, like: ast.Node) -> ast.Quantity:
     unit = canonical_unit(value.dim) or None
-    return ast.Quantity(float(value.magnitude), unit, f"{value.magnitude:.12g}", like.span)
+    magnitude = float(value.magnitude)
+    if unit == "rad":  # an angle reads in degrees, as programs write them (`3 deg`, not 0.0523… rad)
+        magnitude, unit = math.degrees(magnitude), "deg"
+    return ast.Quantity(magnitude, unit, f"{magnitude:.12g}", like.span)
 
 
 def resolve(expr: ast.Node, values: Mapping[str, Value]) -> ast.Node:
