@@ -329,3 +329,12 @@ def test_a_missing_world_file_is_an_error_at_the_world_statement(tmp_path):
     # the same file next to the program is found (relative to the program's folder, not the cwd)
     (tmp_path / "plate.toml").write_text('[[segment]]\na = [-100.0, 5.0]\nb = [100.0, 5.0]\n')
     assert lower(check(parse(text, str(program)), text, str(program))).world.path == "plate.toml"
+
+
+def test_resolved_angles_read_in_degrees():
+    # a param of 3 deg in an until line reads `3 deg` in the plan (it read 0.0523598775598 rad)
+    plan = plan_of("world contour\nparam lim = 3 deg\nframe f { origin at tool orientation tracked }\n"
+                   "move compliantly in f { x: velocity 10 mm/s y: force 10 N using PI az: track on velocity }"
+                   " until az position > lim or distance > 30 mm\n")
+    text = plan.to_json()["tasks"]["main"]["moves"][0]["until"][0]["condition"]
+    assert text == "az position > 3 deg or distance > 30 mm"
