@@ -247,3 +247,10 @@ def test_an_mcap_trace_on_a_full_disk_is_a_safe_stop_like_a_csv_one(tmp_path, pr
     r = ctl("run", prog, "--trace", tmp_path / "full.mcap", cwd=tmp_path)
     assert r.returncode == 3, r.stderr  # was exit 0, with `trace: None`
     assert "safe stop: cannot write the trace" in r.stderr and "trace: not written" in r.stdout
+
+
+@pytest.mark.parametrize("value", ["nan", "-1", "0"])
+def test_sweep_takes_max_time_as_ctl_run_does(value):
+    from ctl_lang.cli import build_parser
+    with pytest.raises(SystemExit):  # `--max-time nan` ran every run without a time limit
+        build_parser().parse_args(["sweep", "p.ctl", "--max-time", value])

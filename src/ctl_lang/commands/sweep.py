@@ -13,7 +13,10 @@ are kept and ``--resume`` goes on.
 
 from __future__ import annotations
 
+import math
 import sys
+
+from .common import seconds_value
 
 __all__ = ["register", "handle", "format_summary"]
 
@@ -56,8 +59,8 @@ def register(subparsers) -> None:
     p.add_argument("--backend", default=None, metavar="NAME",
                    help="backend to run against, as for ctl run (default: pymunk for planar "
                         "programs, mujoco for spatial ones)")
-    p.add_argument("--max-time", type=float, metavar="S",
-                   help="safe stop a run that goes beyond S seconds of simulated time")
+    p.add_argument("--max-time", type=seconds_value, metavar="S",
+                   help="safe stop a run that goes beyond S seconds of simulated time (inf: no limit)")
     p.add_argument("--no-figure", action="store_true", help="skip sweep.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(handler=handle)
@@ -73,8 +76,9 @@ def handle(args) -> int:
     if args.workers is not None and args.scheduler:
         raise CtlError(Diagnostic("give --workers or --scheduler, not both", file="<command line>",
                                   hint="a Dask cluster has its own workers"))
+    max_time = None if args.max_time is None or math.isinf(args.max_time) else args.max_time
     sweep = build_sweep(args.file, args.vary, args.sample, runs=args.runs, seeds=args.seeds,
-                        seed=args.seed, task=args.task, backend=args.backend, max_time=args.max_time)
+                        seed=args.seed, task=args.task, backend=args.backend, max_time=max_time)
     bar = SweepProgress() if sys.stderr.isatty() and not args.json else None
     try:
         with open_executor(args.workers, args.scheduler) as engine:
