@@ -355,3 +355,23 @@ def test_the_damped_loop_matches_an_independent_transfer_function_model():
     expected = max(abs(np.roots(np.polyadd(D, N))))
     model = stability.LoopModel(w, z, T, damping=tau)
     assert stability.spectral_radius("PI", (kp, ki), model) == pytest.approx(expected, rel=1e-9)
+
+
+# (speed mm/s): a light touch (3 N) whose lost-contact guard `y force < 0.5 N for 0.05 s` the arcs
+# trip from about 24.5 mm/s on, though contact is kept (the least force stays above 0)
+GUARD = CONTOUR.replace("y: force 10 N using PI\n    az: velocity", "y: force 3 N using PI\n    az: velocity") \
+    .replace("y: force 10 N using PI(kp = 0.75, ki = 8.3 /s)", "y: force 3 N using PI") \
+    .replace("until y force > 9 N for 0.2 s", "until y force > 2.7 N for 0.2 s") \
+    .replace("y force < 0.5 N for 0.1 s", "y force < 0.5 N for 0.05 s")
+
+
+@pytest.mark.parametrize("v", [22, 24, 24.5, 25])
+def test_a_force_guard_the_arcs_will_trip_is_predicted(v):
+    stop = 200.0 + 2 * math.pi * 80 + 5.0
+    plan = compile_program(GUARD.format(r=80, v=v, ki=1.0, stop=stop), "guard.ctl")
+    assert not plan.sequence[1].predictions["contour"]["contact_lost"]
+    warned = any("will fire on the arcs" in w.message for w in plan.warnings)
+    result = execute(plan, PymunkBackend(), max_time=stop / v + 30.0)
+    fired = result.outcome == "fail" and result.message.endswith("lost contact")
+    assert warned == fired, (v, result.message)
+    assert fired == (v >= 24.5)  # both sides of the boundary are in the cases

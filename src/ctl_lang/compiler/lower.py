@@ -1125,8 +1125,42 @@ class Lowerer:
                                      r.omega, r.zeta, r.period, r.delay, r.damping, stylus, _hold(r))
         key = ("contour", tuple(pieces), speed, force, model)
         if key not in self._stability_cache:
-            self._stability_cache[key] = predict.contour_errors(pieces, speed, force, model)
+            readings: list[float] = []
+            self._stability_cache[key] = predict.contour_errors(pieces, speed, force, model, readings=readings)
+            self._stability_cache[key + ("readings",)] = readings
         return self._stability_cache[key]
+
+    def _contour_readings(self, f: DirectionPlan, tr: DirectionPlan, speed: float, force: float, arcs):
+        """The force the model's sensor reads at each tick past the lead-in (run with the model)."""
+        self._contour_model(f, tr, speed, force, arcs)
+        pieces, _, stylus = arcs
+        r = self.robot
+        model = predict.ContourModel(stability.law_gains(f.law), f.compliance, stability.law_gains(tr.law),
+                                     r.omega, r.zeta, r.period, r.delay, r.damping, stylus, _hold(r))
+        return self._stability_cache[("contour", tuple(pieces), speed, force, model, "readings")]
+
+    def _force_lines_that_fire(self, move: MovePlan, f: DirectionPlan, readings: list[float], f_d: float):
+        """(line, text, threshold, least force, held s) of each `until` line that waits for the
+        force of ``f`` to fall below a constant which the modelled force falls below, for longer
+        than the line's (or the comparison's) `for`."""
+        out = []
+        T = self.robot.period
+        least = min(readings) if readings else None
+        if least is None:
+            return out
+        for u in move.until:
+            for compare, held in _force_comparisons(u.cond, f.name):
+                threshold = compare
+                hold = max(held or 0.0, u.duration or 0.0)
+                if not least < threshold < f_d:
+                    continue
+                run = longest = 0
+                for value in readings:
+                    run = run + 1 if value < threshold else 0
+                    longest = max(longest, run)
+                if longest * T > hold:
+                    out.append((u, threshold, least, longest * T))
+        return out
 
     def _contour_kept_speed(self, f: DirectionPlan, tr: DirectionPlan, speed: float, force: float, arcs) -> float:
         """The largest speed (within 3 % of ``speed``) at which the contour model keeps contact.
@@ -1204,6 +1238,16 @@ class Lowerer:
                                      f"eq. 25 alone says {error:.3g} N)",
                     f"go slower than {kept:.3g} mm/s (the model keeps contact there), or raise the force or "
                     "the gains (the tracking gain most)"))
+            if not lost and f_d > 0:
+                # an `until` line waiting for the force to drop (a lost-contact guard) that the
+                # arcs themselves will trip: the program would fail where contact is kept
+                readings = self._contour_readings(f, tr, speed, abs(f_d), arcs)
+                for u, threshold, least, below in self._force_lines_that_fire(move, f, readings, f_d):
+                    warnings.append(Warning_(
+                        u.line, u.col,
+                        f"`{u.text}` will fire on the arcs: modelled tick by tick, `{f.name} force` falls to "
+                        f"{least:.3g} N, below {threshold:g} N for {below:.3g} s (r = {radius:g} mm at {speed:g} mm/s)",
+                        "go slower, raise the force or the gains, or lower the threshold"))
         elif error >= abs(f_d):
             warnings.append(self._warning(
                 written[f.name], f"contact will be lost on the arcs: the force error v²/(r·K_f·K_tr) = {error:.3g} N "
@@ -1212,6 +1256,26 @@ class Lowerer:
 
 
 # ---- helpers -------------------------------------------------------------------------------------
+
+def _force_comparisons(cond, direction: str, held: float | None = None):
+    """(threshold, for) of each ``DIRECTION force < constant`` (or ``constant > DIRECTION
+    force``) in a resolved condition, under `and`/`or` (not under `not`), with the duration of a
+    per-condition ``for`` around it."""
+    if isinstance(cond, ast.BoolOp):
+        yield from _force_comparisons(cond.left, direction, held)
+        yield from _force_comparisons(cond.right, direction, held)
+    elif isinstance(cond, ast.Held):
+        duration = cond.duration.value if isinstance(cond.duration, ast.Quantity) else None
+        if duration is not None:
+            yield from _force_comparisons(cond.cond, direction, duration)
+    elif isinstance(cond, ast.Compare):
+        sides = {"<": (cond.left, cond.right), "<=": (cond.left, cond.right),
+                 ">": (cond.right, cond.left), ">=": (cond.right, cond.left)}[cond.op]
+        measure, value = sides
+        if (isinstance(measure, ast.Measure) and measure.direction == direction and measure.quantity == "force"
+                and isinstance(value, ast.Quantity) and ex.is_constant(value) and value.unit == "N"):
+            yield float(value.value), held
+
 
 def _space_of(program: ast.Program) -> str:
     for node in ast.walk(program):

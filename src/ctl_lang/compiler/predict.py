@@ -137,12 +137,14 @@ class ContourModel(NamedTuple):
 
 
 def contour_errors(pieces, speed: float, force: float, model: ContourModel, lead_in: float = 3.0,
-                   max_ticks: int = 40000) -> list[PieceError]:
+                   max_ticks: int = 40000, readings: list | None = None) -> list[PieceError]:
     """Simulate the contour move over ``pieces`` (after ``lead_in`` s on a straight) tick by tick.
 
     Plain Python (``ctl check`` runs it too): a few microseconds per tick. Stops early, with the
     pieces reached so far, after ``max_ticks`` ticks or when contact is lost (the normal force
     reaches zero: the model's rigid contact no longer holds; ``min_force`` says so).
+    ``readings``, when given, receives the force the sensor reads along the force direction at
+    each tick after the lead-in (what an `until` line on that force would see).
     """
     from .stability import LoopModel, _plant
 
@@ -185,6 +187,8 @@ def contour_errors(pieces, speed: float, force: float, model: ContourModel, lead
         theta = (psi - phi + math.pi) % (2 * math.pi) - math.pi  # what atan2 of the velocity gives
         fy = normal * math.cos(theta)  # the sensor's y axis in the task frame
         records[index].append((u / piece.length, force - fy, normal))
+        if readings is not None and index:
+            readings.append(fy)
         if normal <= 0.0:
             break
         e = force - fy
