@@ -254,3 +254,14 @@ def test_sweep_takes_max_time_as_ctl_run_does(value):
     from ctl_lang.cli import build_parser
     with pytest.raises(SystemExit):  # `--max-time nan` ran every run without a time limit
         build_parser().parse_args(["sweep", "p.ctl", "--max-time", value])
+
+
+def test_a_hung_backend_ends_its_sweep_run_not_the_sweep(tmp_path, monkeypatch):
+    # sweep runs had no watchdog at all: one hung read() (or close()) hung the whole sweep
+    from ctl_lang.sweep import build_sweep, engine
+    monkeypatch.setattr(engine, "HUNG_TICK", 0.5)
+    prog = tmp_path / "long.ctl"
+    prog.write_text(HEAD + a_move(until_text="time > 5 s"))
+    sweep = build_sweep(str(prog), ["robot.noise=0N"], backend="runtime_fakes:HangingWall")
+    row = engine.run_job(sweep.program, sweep.jobs()[0])
+    assert row["outcome"] == "stopped" and "did not answer within 0.5 s" in row["message"], row

@@ -188,27 +188,10 @@ def close_backend(backend, path: str, timeout: float = 10.0) -> None:
     """``backend.close()`` under a watchdog: a backend that raises or does not return within
     ``timeout`` s is reported (the run's outcome stands: its robot was already commanded to
     stop) instead of failing or hanging the command."""
-    import time
-
-    from ..runtime.supervise import BackendHang, Watchdog
-    try:
-        with Watchdog(timeout) as guard:
-            guard.beat = time.perf_counter()
-            backend.close()
-            guard.beat = 0.0
-    except (Exception, BackendHang) as exc:
-        print(f"{path}: warning: the backend did not close cleanly: {exc}", file=sys.stderr)
-
-
-def _world_problem(exc: BaseException) -> str:
-    """What a backend said when the world could not be built; a built-in world's own message
-    without the placeholder file name (``<input>: contour: …``) it carries."""
-    diagnostics = getattr(exc, "diagnostics", None)
-    if diagnostics and len(diagnostics) == 1 and not diagnostics[0].line \
-            and diagnostics[0].file in ("<input>", "<world>"):
-        d = diagnostics[0]
-        return d.message + (f" ({d.hint})" if d.hint else "")
-    return str(exc)
+    from ..runtime.supervise import close_backend as close
+    why = close(backend, timeout)
+    if why:
+        print(f"{path}: warning: the backend did not close cleanly: {why}", file=sys.stderr)
 
 
 def _at_world(program, message: str, path: str):

@@ -186,6 +186,19 @@ class Watchdog:
                     signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1)
 
 
+def close_backend(backend, timeout: float = 10.0):
+    """``backend.close()`` under a watchdog; returns why it did not close cleanly (it raised, or
+    did not return within ``timeout`` s), or None. The run is over: its outcome stands."""
+    try:
+        with Watchdog(timeout) as guard:
+            guard.beat = time.perf_counter()
+            backend.close()
+            guard.beat = 0.0
+    except (Exception, BackendHang) as exc:
+        return str(exc) or type(exc).__name__
+    return None
+
+
 class CtrlC:
     """Ctrl-C (and SIGTERM, SIGHUP) during a run as a flag the tick loop polls (see the module
     docstring): it cannot be lost in a C callback of the backend. Use as a context manager

@@ -202,6 +202,11 @@ def compile_job(program: ProgramSpec, values: Iterable[tuple[str, float]], robot
     return lower(checked, {}, task=program.task)
 
 
+#: Wall clock (s) one tick of a sweep's run may take before its backend counts as hung: far
+#: beyond what a loaded machine makes of a simulated tick (a few ms).
+HUNG_TICK = 60.0
+
+
 def run_job(program: ProgramSpec, job: Job) -> dict:
     """Execute one run and return its row (a plain dict, see :mod:`.results`).
 
@@ -220,8 +225,9 @@ def run_job(program: ProgramSpec, job: Job) -> dict:
         backend = _new_backend(program)  # first: a backend may bring the robot model to design with
         plan = compile_job(program, job.values, _robot_model(backend))
         base_dir = os.path.dirname(os.path.abspath(program.path))
-        # watchdog off: a slow tick on a loaded machine must not change a row
-        result = execute(plan, backend, seed=job.seed, base_dir=base_dir, watchdog=0,
+        # a slow tick on a loaded machine must not change a row: only a backend that has hung
+        # (HUNG_TICK of wall clock for one tick) stops its run, instead of the whole sweep
+        result = execute(plan, backend, seed=job.seed, base_dir=base_dir, watchdog=HUNG_TICK,
                          max_time=program.max_time)
         row.update(summarise(result, backend, program.moves, program.directions))
     except CtlError as exc:
@@ -233,10 +239,8 @@ def run_job(program: ProgramSpec, job: Job) -> dict:
         row.update(outcome="error", cause="internal error", message=f"{type(exc).__name__}: {exc}")
     finally:
         if backend is not None:
-            try:
-                backend.close()
-            except Exception:
-                pass
+            from ..runtime.supervise import close_backend
+            close_backend(backend, HUNG_TICK)  # a close() that hangs must not hang the sweep
     # not columns of sweep.csv (they vary with the machine's load): for benchmarks and sweep.json
     row["wall_time"] = time.perf_counter() - started
     row["cpu_time"] = time.process_time() - cpu
