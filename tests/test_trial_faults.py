@@ -265,3 +265,22 @@ def test_a_hung_backend_ends_its_sweep_run_not_the_sweep(tmp_path, monkeypatch):
     sweep = build_sweep(str(prog), ["robot.noise=0N"], backend="runtime_fakes:HangingWall")
     row = engine.run_job(sweep.program, sweep.jobs()[0])
     assert row["outcome"] == "stopped" and "did not answer within 0.5 s" in row["message"], row
+
+
+def test_the_repl_takes_a_module_backend_and_survives_its_faults(tmp_path, monkeypatch):
+    # `--backend module:factory` was "unknown backend" in the REPL; a read() that raised between
+    # entries (for --max-time) was an internal error
+    import io
+
+    from ctl_lang.repl import main
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "flaky.py").write_text(
+        "from runtime_fakes import SpringWall\n"
+        "def Wall():\n    return SpringWall(wall=20.0, raise_at=3)\n")
+    script = ("frame f { origin at tool  orientation fixed to tool }\n" + a_move()
+              + a_move() + ":state\n")
+    out, err = io.StringIO(), io.StringIO()
+    code = main(interactive=False, backend="flaky:Wall", max_time=5.0, stdin=io.StringIO(script),
+                stdout=out, stderr=err)
+    assert code == 0 and "sensor bus error" in out.getvalue() + err.getvalue()
+    assert "internal error" not in out.getvalue() + err.getvalue()

@@ -46,10 +46,14 @@ def check_and_lower(program, text: str, path: str):
 
 
 def new_backend(name: str = "pymunk"):
-    """A backend object kept for the whole session."""
-    from ..backends.base import BackendError, load_backend
+    """A backend object kept for the whole session, found as ``ctl run --backend`` finds it (an
+    installed name, or ``module:factory`` with ``module`` in the current folder first)."""
+    import os
+
+    from ..backends.base import BackendError
+    from ..commands.run import _backend
     try:
-        return load_backend(name)
+        return _backend(name, os.getcwd())
     except BackendError as exc:
         raise CtlRuntimeError(Diagnostic(str(exc), file="<backend>")) from None
 
@@ -150,8 +154,21 @@ def world_names() -> list[str]:
 
 
 def read_state(backend):
-    """The backend's current State."""
-    return backend.read()
+    """The backend's current State, read under a watchdog: a backend that raises, hangs or
+    gives no State is a clean error of the entry (the session goes on), not an internal one."""
+    import time
+
+    from ..runtime.supervise import BackendHang, Watchdog
+    try:
+        with Watchdog(10.0) as guard:
+            guard.beat = time.perf_counter()
+            state = backend.read()
+            guard.beat = 0.0
+        float(state.t)
+        return state
+    except (Exception, BackendHang) as exc:
+        raise CtlRuntimeError(Diagnostic(f"the backend failed in read(): {type(exc).__name__}: {exc}",
+                                         file="<backend>")) from None
 
 
 def internal(exc: BaseException) -> CtlError:
