@@ -20,6 +20,16 @@ from runtime_fakes import SpringWall
 from test_hardening import HEAD, a_move, compile_text, ctl, rejected
 
 needs_full = pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+def _restoring_signals():
+    return {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+
+
+@pytest.fixture(autouse=True)
+def _no_termination_left_behind(monkeypatch):
+    """A SIGTERM sent to this process is remembered (stopsignals.termination_signal: the REPL
+    then ends with exit 3); each test starts and leaves without one."""
+    from ctl_lang import stopsignals
+    monkeypatch.setattr(stopsignals, "_termination", [])
 
 
 @pytest.fixture
@@ -77,7 +87,7 @@ def test_a_stop_signal_ends_any_command_as_ctrl_c_does(monkeypatch, capsys, sign
             pass
         return 0
 
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    saved = _restoring_signals()
     monkeypatch.setattr(check_command, "run", slow_check)
     try:
         code = cli.main(["check", "x.ctl"])
@@ -198,8 +208,6 @@ def test_a_huge_reading_is_named_in_a_few_digits():
 
 # ---- a signal while the outputs are written, and after the exit code is decided ----------------
 
-def _restoring_signals():
-    return {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="POSIX signals")
