@@ -110,3 +110,19 @@ def test_check_does_not_import_heavy_libraries():
     assert rc == "0", result.stderr
     assert "ctl_lang.check" in modules  # the wrapper really ran the check
     assert not {m for m in modules if m.split(".")[0] in HEAVY}
+
+
+def test_run_and_compile_json_answer_a_rejected_program_in_json(tmp_path):
+    bad = tmp_path / "bad.ctl"
+    bad.write_text("world wall\nmove compliantly in f { x: velocity 1 N }\n")
+    run = ctl("run", bad, "--json", "--trace", tmp_path / "t.csv")
+    assert run.returncode == 2 and run.stderr == ""
+    out = json.loads(run.stdout)
+    assert out["outcome"] == "rejected" and out["moves"] == [] and out["trace"] is None
+    assert out["message"].startswith(f"{bad}:2:1:")
+    assert {e["code"] for e in out["errors"]} == {"missing-direction", "unknown-name", "unit"}
+    assert not (tmp_path / "t.csv").exists()  # nothing ran
+    comp = ctl("compile", bad, "--json")
+    assert comp.returncode == 2 and json.loads(comp.stdout)["ok"] is False
+    missing = json.loads(ctl("run", tmp_path / "none.ctl", "--json").stdout)
+    assert missing["outcome"] == "rejected" and missing["errors"][0]["code"] == "input"

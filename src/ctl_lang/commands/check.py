@@ -7,7 +7,7 @@ from ..errors import CtlError, render
 from .common import print_json
 from .parse import read_source
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "error_records"]
 
 
 def register(subparsers) -> None:
@@ -38,7 +38,7 @@ def run(args) -> int:
     except CtlError as exc:
         if not args.json:
             raise
-        _print_json(False, [_record(r, _default_code(exc)) for r in exc.records()], [])
+        _print_json(False, error_records(exc), [])
         return exc.exit_code
     if args.json:
         _print_json(True, [], [_record(w.as_record(), "warning") for w in warnings])
@@ -70,6 +70,11 @@ def _check_world_file(program, path: str) -> None:
 
 #: the keys of every JSON record (README, Commands of the front end); null where unknown
 _KEYS = ("file", "line", "col", "end_col", "message", "hint", "severity", "code")
+
+
+def error_records(exc: CtlError) -> list[dict]:
+    """The records of a rejected program, as `--json` outputs give them (check, compile, run)."""
+    return [_record(r, _default_code(exc)) for r in exc.records()]
 
 
 def _record(record: dict, code: str) -> dict:

@@ -31,6 +31,19 @@ def register(subparsers) -> None:
 
 
 def handle(args) -> int:
+    from ..errors import CtlError
+    try:
+        return _handle(args)
+    except CtlError as exc:  # a rejected program: with --json, a JSON answer too (as check's)
+        if not args.json:
+            raise
+        from .check import error_records
+        from .common import print_json
+        print_json({"ok": False, "errors": error_records(exc)})
+        return exc.exit_code
+
+
+def _handle(args) -> int:
     from ..check import check
     from ..compiler import lower
     from ..errors import render

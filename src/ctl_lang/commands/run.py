@@ -77,6 +77,21 @@ def plot_file(path: str) -> str:
 
 
 def handle(args) -> int:
+    from ..errors import CtlError
+    try:
+        return _handle(args)
+    except CtlError as exc:  # rejected before any motion: with --json, a JSON answer too
+        if not args.json:
+            raise
+        from .check import error_records
+        from .common import print_json
+        records = error_records(exc)
+        print_json({"outcome": "rejected", "message": exc.render().splitlines()[0] if records else str(exc),
+                    "errors": records, "moves": [], "trace": None})
+        return exc.exit_code
+
+
+def _handle(args) -> int:
     from ..cli import EXIT_SAFE_STOP
     from ..runtime.supervise import install_stop_signals
     from .common import output_path, parse_overrides, print_json
