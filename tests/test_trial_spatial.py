@@ -351,3 +351,21 @@ def test_an_mjcf_world_includes_files_from_its_own_folder(tmp_path, capsys):
     assert tmp_path.resolve() != __import__("pathlib").Path.cwd().resolve()
     rc, _, err = ctl(capsys, "run", path, "--trace", tmp_path / "t.csv", "--max-time", "3")
     assert rc == 0, err
+
+
+def test_the_run_table_shows_the_tilts_of_a_move_that_ends_tilted():
+    from types import SimpleNamespace
+
+    from ctl_lang.commands.run import format_result
+
+    def result(ax):
+        final = {"fx": 0.0, "fy": 0.0, "fz": 5.0, "mx": 0.0, "my": 0.0, "mz": 0.0,
+                 "x": 0.0, "y": 1.0, "z": 2.0, "ax": ax, "ay": 0.0, "az": 0.0}
+        move = SimpleNamespace(fired_line=3, fired_text="time > 1 s", message=None, outcome="done", task="main",
+                               line=2, t_start=0.0, t_end=1.0, final=final)
+        return SimpleNamespace(moves=[move], wall_time=0.0, sim_time=0.0, outcome="done", message="1 move done",
+                               trace=SimpleNamespace(path="t.csv"))
+    plan = SimpleNamespace(world=SimpleNamespace(space="spatial", name="wall3d", path=None), sequence=[1])
+    tilted = format_result(result(0.14), plan, "p.ctl").splitlines()[1]
+    level = format_result(result(0.0), plan, "p.ctl").splitlines()[1]
+    assert "ax deg" in tilted and "ay deg" not in tilted and "ax deg" not in level

@@ -331,8 +331,12 @@ def format_result(result, plan, path: str) -> str:
     from ..space import space_of
     space = space_of(getattr(plan.world, "space", "planar"))
     forces = tuple(space.wrench_column(d) for d in space.directions)
-    # the tool's position and its heading (the tilts of a spatial tool are in the trace and --json)
-    poses = space.translations + ("az",)
+    # the tool's position and its heading; a spatial tool's tilts too when a move ends tilted
+    # (more than 0.01 deg: always in the trace and --json)
+    tilts = tuple(k for k in ("ax", "ay") if k in space.directions and any(
+        math.isfinite(m.final.get(k, 0.0) or 0.0) and abs(m.final.get(k, 0.0) or 0.0) > math.radians(0.01)
+        for m in result.moves))
+    poses = space.translations + tilts + ("az",)
     header = ("#", "task", "line", "until that fired", "outcome", "t start", "t end",
               *(f"{k} {'N*mm' if k.startswith('m') else 'N'}" for k in forces),
               *(f"{k} {'deg' if k.startswith('a') else 'mm'}" for k in poses))
