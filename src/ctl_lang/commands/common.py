@@ -158,8 +158,13 @@ def replace_file(path: str, text: str) -> None:
         info = os.stat(target)
         if not os.access(target, os.W_OK) or not info.st_mode & 0o222:
             raise PermissionError(13, "Permission denied")
-        fd, temporary = tempfile.mkstemp(prefix=f".{os.path.basename(target)}.", suffix=".tmp",
-                                         dir=os.path.dirname(target))
+        try:
+            fd, temporary = tempfile.mkstemp(prefix=f".{os.path.basename(target)}.", suffix=".tmp",
+                                             dir=os.path.dirname(target))
+        except PermissionError:  # a folder we may not add to, around a file we may write: in place
+            with open(target, "w", encoding="utf-8", newline="") as out:
+                out.write(text)
+            return
         try:
             with os.fdopen(fd, "w", encoding="utf-8", newline="") as out:
                 out.write(text)
