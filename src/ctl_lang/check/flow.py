@@ -70,7 +70,10 @@ class _Flow:
         if len(node.target) not in counts:
             names = ", ".join(self.directions[:n])
             angles = ", ".join(self.directions[n:])
-            self.error(node, f"`move to {node.frame}` takes {counts[0]} or {counts[1]} values in the {self.space} space "
+            first, last = node.target[0].span, node.target[-1].span  # the caret under the values
+            where = ((first.line, first.col, last.end_col) if first.line == last.end_line == first.end_line
+                     and last.end_col > first.col else node)
+            self.error(where, f"`move to {node.frame}` takes {counts[0]} or {counts[1]} values in the {self.space} space "
                        f"({names}, then {angles}), got {len(node.target)}",
                        f"e.g. `move to {node.frame} ({', '.join('0 mm' for _ in range(n))}) at 20 mm/s`",
                        code="move-to")
