@@ -209,6 +209,17 @@ def close_backend(backend, path: str, timeout: float = 10.0) -> None:
         print(f"{path}: warning: the backend did not close cleanly: {why}", file=sys.stderr)
 
 
+def _world_problem(exc: BaseException) -> str:
+    """What a backend said when the world could not be built; a built-in world's own message
+    without the placeholder file name (``<input>: contour: …``) it carries."""
+    diagnostics = getattr(exc, "diagnostics", None)
+    if diagnostics and len(diagnostics) == 1 and not diagnostics[0].line \
+            and diagnostics[0].file in ("<input>", "<world>"):
+        d = diagnostics[0]
+        return d.message + (f" ({d.hint})" if d.hint else "")
+    return str(exc)
+
+
 def _at_world(program, message: str, path: str):
     """A diagnostic for a backend that could not build the world, at the `world` statement."""
     from ..errors import Diagnostic
