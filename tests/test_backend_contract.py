@@ -168,3 +168,36 @@ def test_a_real_time_backends_late_ticks_are_counted_and_reported(lab):
     plain = ctl(["run", str(folder / "prog.ctl"), "--backend", "lab_robot:LabRobot", "--json",
                  "--trace", "t.csv"], cwd=elsewhere)
     assert "timing" not in json.loads(plain.stdout)  # a simulator is not timed
+
+
+def test_a_robot_models_delay_is_its_dead_time_modelled_not_added():
+    """A backend's `delay` (its robot's own latency) goes into the compiler's loop model as
+    `dead_time`; `ctl run` adds only the program's `delay` (the robot already has its own)."""
+    from ctl_lang.backends.null import NullBackend
+    from ctl_lang.check import check
+    from ctl_lang.compiler import lower
+    from ctl_lang.runtime import execute
+    from ctl_lang.syntax import parse
+
+    def plan_of(text, model=None):
+        return lower(check(parse(text), text), {}, None, model)
+
+    text = "world wall\n" + PROGRAM.split("\n", 1)[1]
+    model = {"rate": 100.0, "delay": 2}
+    modelled = plan_of(text, model)
+    assert (modelled.robot.delay, modelled.robot.dead_time) == (0, 2)
+    declared = plan_of(text.replace("world wall\n", "world wall\nrobot { rate 100 Hz  delay 20 ms }\n"))
+    assert declared.robot.loop_delay == modelled.robot.loop_delay == 2
+    y = lambda p: p.sequence[0].directions["y"].predictions["stability"]["gain_margin"]  # noqa: E731
+    assert y(modelled) == y(declared) < y(plan_of(text, {"rate": 100.0}))  # the same loop, less margin
+    sent = []
+
+    class Recording(NullBackend):
+        def command(self, twist):
+            sent.append(twist)
+            super().command(twist)
+    execute(modelled, Recording(), watchdog=0)
+    assert sent[0][1] != 0.0  # the first command goes out at once, not 2 ticks late
+    sent.clear()
+    execute(declared, Recording(), watchdog=0)
+    assert sent[0][1] == sent[1][1] == 0.0 != sent[2][1]  # the program's own delay: added by ctl

@@ -184,6 +184,9 @@ _LIMIT_UNITS = {"force": "N", "torque": "N*mm", "velocity": "mm/s", "angular_vel
 def robot_text(robot) -> tuple[str, str, str]:
     """The robot as three phrases with units: position loop and rate, compliance, limits ('')."""
     head = f"position loop {_g(robot.omega)} rad/s, zeta {_g(robot.zeta)}, {_g(robot.rate)} Hz"
+    for ticks, what in ((robot.delay, "delay"), (getattr(robot, "dead_time", 0), "the robot's dead time")):
+        if ticks:
+            head += f", {what} {ticks} tick{'s' if ticks != 1 else ''}"
     comp = ", ".join(f"{k} {_g(v)} {'rad/(N*mm)' if is_rotation(k) else 'mm/N'}"
                      for k, v in robot.compliance.items())
     limits = ", ".join(f"{k.replace('_', ' ')} {_g(v)} {_LIMIT_UNITS.get(k, '')}".rstrip()

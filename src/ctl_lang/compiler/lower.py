@@ -438,9 +438,12 @@ class Lowerer:
     def _apply_robot_model(self):
         """Start from the backend's robot model (when it gives one) instead of the defaults."""
         model = self._robot_model
-        for key in ("omega", "zeta", "rate", "resolution", "noise", "delay"):
+        for key in ("omega", "zeta", "rate", "resolution", "noise", "dead_time"):
             if model.get(key) is not None:
                 setattr(self.robot, key, type(getattr(self.robot, key))(model[key]))
+        if model.get("dead_time") is None and model.get("delay") is not None:
+            # a model's `delay` is its robot's own latency: modelled, never added by ctl run
+            self.robot.dead_time = int(model["delay"])
         self.robot.compliance.update({d: float(c) for d, c in (model.get("compliance") or {}).items()
                                       if d in self.robot.compliance})
         self.robot.limits.update({k: float(v) for k, v in (model.get("limits") or {}).items()
@@ -457,6 +460,12 @@ class Lowerer:
         # a command computed within a tick reaches the joint controllers with the next setpoint:
         # a delay is counted in whole ticks, rounded up (docs/laws.md)
         self.robot.delay = math.ceil(max(0.0, self._delay_seconds) * self.robot.rate - 1e-9)
+        if not 0 <= self.robot.dead_time <= MAX_DELAY_TICKS:  # from a backend's robot model
+            self.global_warnings.append(Warning_(
+                0, 0, f"the backend's robot model gives a dead time of {self.robot.dead_time} ticks; "
+                      f"modelled as {min(max(self.robot.dead_time, 0), MAX_DELAY_TICKS)}",
+                f"a dead time is 0 to {MAX_DELAY_TICKS} control periods"))
+            self.robot.dead_time = min(max(self.robot.dead_time, 0), MAX_DELAY_TICKS)
         if self.robot.delay > MAX_DELAY_TICKS:
             # the stability check and the predictions model every tick of the delay (a matrix
             # of that size): `delay 1e6 s` took 24 GB before the machine killed it
@@ -926,7 +935,7 @@ class Lowerer:
         # one model (docs/laws.md): the world's damper and delay are in it; a tracking loop is
         # the frame's orientation against the contact
         kind = "track" if plan.mode == "track" else "force"
-        model = stability.LoopModel(self.robot.omega, self.robot.zeta, self.robot.period, self.robot.delay,
+        model = stability.LoopModel(self.robot.omega, self.robot.zeta, self.robot.period, self.robot.loop_delay,
                                     self.robot.damping, kind, _hold(self.robot))
         key = (law_type, gains, model)
         if key not in self._stability_cache:
@@ -957,7 +966,7 @@ class Lowerer:
                       f"stability limit (limit: {_scaled(law, result.gain_margin).describe()})",
                 "lower the gains (e.g. `speed = 50 %`) or raise the rate"))
         if result.stable and result.stable_with_one_more_tick is False:
-            ticks = self.robot.delay + 1
+            ticks = self.robot.loop_delay + 1
             self._move_warnings.append(self._warning(
                 node, f"{what} becomes unstable with one more tick of computation delay "
                       f"({ticks} tick{'s' if ticks > 1 else ''} = {ticks * self.robot.period * 1000:.3g} ms at {rate}), "
@@ -1122,7 +1131,7 @@ class Lowerer:
         pieces, _, stylus = arcs
         r = self.robot
         model = predict.ContourModel(stability.law_gains(f.law), f.compliance, stability.law_gains(tr.law),
-                                     r.omega, r.zeta, r.period, r.delay, r.damping, stylus, _hold(r))
+                                     r.omega, r.zeta, r.period, r.loop_delay, r.damping, stylus, _hold(r))
         key = ("contour", tuple(pieces), speed, force, model)
         if key not in self._stability_cache:
             readings: list[float] = []
@@ -1136,7 +1145,7 @@ class Lowerer:
         pieces, _, stylus = arcs
         r = self.robot
         model = predict.ContourModel(stability.law_gains(f.law), f.compliance, stability.law_gains(tr.law),
-                                     r.omega, r.zeta, r.period, r.delay, r.damping, stylus, _hold(r))
+                                     r.omega, r.zeta, r.period, r.loop_delay, r.damping, stylus, _hold(r))
         return self._stability_cache[("contour", tuple(pieces), speed, force, model, "readings")]
 
     def _force_lines_that_fire(self, move: MovePlan, f: DirectionPlan, readings: list[float], f_d: float):

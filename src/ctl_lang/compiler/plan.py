@@ -262,6 +262,10 @@ class RobotPlan:
     limits: dict[str, Optional[float]] = field(
         default_factory=lambda: {"force": None, "torque": None, "velocity": None})
     delay: int = 0  # ticks between measurement and applied command: the stability check and execute()
+    # ticks the robot itself takes from a command to its joint controllers (a real robot's
+    # latency, from its backend's robot model): the compiler models it on top of `delay`;
+    # execute() adds only `delay`, since the robot already has this one
+    dead_time: int = 0
     # the compliance's damping as a time constant tau (s): the sensor reads k0*(delta + tau*d(delta)/dt)
     # in every direction; both worlds (pymunk, MuJoCo) build it, the compiler's loop model has it.
     # The default is the pymunk world's former fixed 0.7 of critical with its 250 rad/s tool.
@@ -276,6 +280,11 @@ class RobotPlan:
     def period(self) -> float:
         return 1.0 / self.rate
 
+    @property
+    def loop_delay(self) -> int:
+        """Every tick from a reading to its command acting: ctl's delay and the robot's own."""
+        return self.delay + self.dead_time
+
     def supervision_limits(self) -> dict[str, float]:
         """The limits supervision enforces: the program's, and :data:`DEFAULT_LIMITS` for the
         kinds it leaves out (``limits`` itself keeps only what the program wrote)."""
@@ -287,7 +296,8 @@ class RobotPlan:
     def to_json(self) -> dict:
         out = {"omega": self.omega, "zeta": self.zeta, "compliance": dict(self.compliance),
                "rate": self.rate, "resolution": self.resolution, "noise": self.noise,
-               "limits": dict(self.limits), "delay": self.delay, "damping": self.damping}
+               "limits": dict(self.limits), "delay": self.delay, "dead_time": self.dead_time,
+               "damping": self.damping}
         if len(self.compliance) == 6:  # a spatial robot
             out.update(compliance_centre=list(self.compliance_centre) if self.compliance_centre else None,
                        arm=self.arm, servo=self.servo)
