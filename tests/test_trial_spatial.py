@@ -5,6 +5,8 @@ messages for spatial mistakes, the compiler's warnings and predictions. Null bac
 run at all, except where MuJoCo is the point (kept to a fraction of a second of robot time)."""
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -369,3 +371,29 @@ def test_the_run_table_shows_the_tilts_of_a_move_that_ends_tilted():
     tilted = format_result(result(0.14), plan, "p.ctl").splitlines()[1]
     level = format_result(result(0.0), plan, "p.ctl").splitlines()[1]
     assert "ax deg" in tilted and "ay deg" not in tilted and "ax deg" not in level
+
+
+def test_mjcf_includes_nest_and_their_mistakes_are_named(tmp_path):
+    # an include inside an included file (and a worldbody that comes from one) is read as MuJoCo
+    # reads it; a file that includes itself or is missing is a check error at the world
+    import xml.etree.ElementTree as ET
+
+    from ctl_lang.backends.base import BackendError
+    from ctl_lang.backends.mujoco_scenes import expand_includes
+    (tmp_path / "part.xml").write_text('<mujoco><geom name="table" type="box" size="0.3 0.3 0.01"/></mujoco>')
+    (tmp_path / "scene.xml").write_text('<mujoco><worldbody><include file="part.xml"/></worldbody></mujoco>')
+    root = ET.fromstring('<mujoco><include file="scene.xml"/></mujoco>')
+    expand_includes(root, str(tmp_path), "top.xml")
+    assert [e.tag for e in root] == ["worldbody"] and root.find("worldbody/geom").get("name") == "table"
+    (tmp_path / "loop.xml").write_text('<mujoco><include file="loop.xml"/></mujoco>')
+    with pytest.raises(BackendError, match="loop.xml includes itself"):
+        expand_includes(ET.parse(tmp_path / "loop.xml").getroot(), str(tmp_path), "loop.xml")
+    (tmp_path / "top.xml").write_text('<mujoco><include file="scene.xml"/></mujoco>')
+    (tmp_path / "gone.xml").write_text('<mujoco><worldbody><include file="zz.xml"/></worldbody></mujoco>')
+    for world, problem in (("top.xml", None), ("gone.xml", "included file zz.xml not found")):
+        path = tmp_path / f"{world}.ctl"
+        path.write_text(f'world "{world}"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n"
+                        + move({"z": "force 5 N", "ax": "force 0 N*mm", "ay": "force 0 N*mm"}, until="z force > 4 N"))
+        proc = subprocess.run([sys.executable, "-m", "ctl_lang", "check", str(path)], capture_output=True, text=True)
+        assert (proc.returncode == 0) == (problem is None), proc.stderr
+        assert problem is None or problem in proc.stderr

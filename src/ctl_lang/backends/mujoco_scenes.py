@@ -348,20 +348,49 @@ def user_scene(path: str, base_dir: Optional[str] = None, params: Optional[Mappi
         raise BackendError(f"{path}: cannot read the world file: {exc}") from None
     if root.tag != "mujoco":
         raise BackendError(f"{path}: not an MJCF file: the root element is <{root.tag}>, expected <mujoco>")
+    folder = os.path.dirname(os.path.abspath(full))
+    expand_includes(root, folder, path)  # read from the file's folder, not from where ctl runs
     if root.find("worldbody") is None:
         raise BackendError(f"{path}: the MJCF file has no <worldbody> (the workpieces go there)")
-    folder = os.path.dirname(os.path.abspath(full))
     compiler = root.find("compiler")
     if compiler is None:
         compiler = ET.SubElement(root, "compiler")
     for key in ("meshdir", "texturedir", "assetdir"):
         value = compiler.get(key)
         compiler.set(key, os.path.join(folder, value) if value else folder)
-    for include in root.iter("include"):  # read from the file's folder too, not from where ctl runs
-        name = include.get("file")
-        if name and not os.path.isabs(name):
-            include.set("file", os.path.join(folder, name))
     return Scene(os.path.basename(path), "", ToolGeom("sphere", (STYLUS_RADIUS,)), 0.0, user_root=root)
+
+
+def expand_includes(root, folder: str, path: str, _open: tuple = ()) -> None:
+    """Replace each ``<include file=…/>`` under ``root`` by the children of that file's
+    ``<mujoco>``, nested includes too, as MuJoCo does; relative names are read from ``folder``
+    (the world file's, as MuJoCo reads them from the main file's). A missing, broken or
+    self-including file raises :class:`BackendError` naming it."""
+    for parent in list(root.iter()):
+        for index, child in reversed(list(enumerate(parent))):
+            if child.tag != "include":
+                continue
+            name = child.get("file")
+            if not name:
+                raise BackendError(f"{path}: an <include> without a file")
+            file = os.path.normpath(name if os.path.isabs(name) else os.path.join(folder, name))
+            if file in _open:
+                raise BackendError(f"{path}: {name} includes itself")
+            if not os.path.isfile(file):
+                raise BackendError(f"{path}: included file {name} not found (looked for {file})")
+            try:
+                included = ET.parse(file).getroot()
+            except ET.ParseError as exc:
+                line, col = exc.position
+                raise BackendError(f"{path}: included file {name}:{line}:{col + 1}: not valid XML") from None
+            except OSError as exc:
+                raise BackendError(f"{path}: cannot read the included file {name}: {exc.strerror or exc}") from None
+            if included.tag != "mujoco":
+                raise BackendError(f"{path}: included file {name} is not MJCF (its root is <{included.tag}>)")
+            expand_includes(included, folder, path, _open + (file,))
+            parent.remove(child)
+            for k, element in enumerate(list(included)):
+                parent.insert(index + k, element)
 
 
 BUILDERS = {"wall3d": wall3d, "contour3d": contour3d, "insertion3d": insertion3d}

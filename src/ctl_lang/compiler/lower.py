@@ -360,6 +360,13 @@ class Lowerer:
             return f"cannot be read ({type(exc).__name__})"
         if root.tag != "mujoco":
             return f"is not MJCF: its root element is <{root.tag}>, not <mujoco>"
+        from ..backends.base import BackendError
+        from ..backends.mujoco_scenes import expand_includes  # plain XML, no physics engine
+        where = self._world_file(path)
+        try:  # the worldbody may come from an included file
+            expand_includes(root, str(where.resolve().parent), path)
+        except BackendError as exc:
+            return "has a broken <include>: " + str(exc).split(": ", 1)[-1]
         if root.find("worldbody") is None:
             return "has no <worldbody>: the workpieces go there"
         return None
