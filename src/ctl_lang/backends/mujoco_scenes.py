@@ -339,15 +339,7 @@ def user_scene(path: str, base_dir: Optional[str] = None, params: Optional[Mappi
         raise BackendError(f"{path}: no such world file (looked for {os.path.abspath(full)})")
     if not os.path.isfile(full):
         raise BackendError(f"{path}: the world file is not a regular file")
-    try:
-        root = ET.parse(full).getroot()
-    except ET.ParseError as exc:
-        line, col = exc.position
-        raise BackendError(f"{path}:{line}:{col + 1}: not valid XML: {exc.msg if hasattr(exc, 'msg') else exc}") from None
-    except OSError as exc:
-        raise BackendError(f"{path}: cannot read the world file: {exc}") from None
-    if root.tag != "mujoco":
-        raise BackendError(f"{path}: not an MJCF file: the root element is <{root.tag}>, expected <mujoco>")
+    root = _read_mjcf(full, path)
     folder = os.path.dirname(os.path.abspath(full))
     expand_includes(root, folder, path)  # read from the file's folder, not from where ctl runs
     if root.find("worldbody") is None:
@@ -359,6 +351,20 @@ def user_scene(path: str, base_dir: Optional[str] = None, params: Optional[Mappi
         value = compiler.get(key)
         compiler.set(key, os.path.join(folder, value) if value else folder)
     return Scene(os.path.basename(path), "", ToolGeom("sphere", (STYLUS_RADIUS,)), 0.0, user_root=root)
+
+
+def _read_mjcf(file: str, label: str):
+    """The ``<mujoco>`` root element of ``file``; ``label`` names it in the errors."""
+    try:
+        root = ET.parse(file).getroot()
+    except ET.ParseError as exc:
+        line, col = exc.position
+        raise BackendError(f"{label}:{line}:{col + 1}: not valid XML: {exc.msg if hasattr(exc, 'msg') else exc}") from None
+    except OSError as exc:
+        raise BackendError(f"{label}: cannot read the file: {exc.strerror or exc}") from None
+    if root.tag != "mujoco":
+        raise BackendError(f"{label}: not an MJCF file: the root element is <{root.tag}>, expected <mujoco>")
+    return root
 
 
 def expand_includes(root, folder: str, path: str, _open: tuple = ()) -> None:
@@ -378,15 +384,7 @@ def expand_includes(root, folder: str, path: str, _open: tuple = ()) -> None:
                 raise BackendError(f"{path}: {name} includes itself")
             if not os.path.isfile(file):
                 raise BackendError(f"{path}: included file {name} not found (looked for {file})")
-            try:
-                included = ET.parse(file).getroot()
-            except ET.ParseError as exc:
-                line, col = exc.position
-                raise BackendError(f"{path}: included file {name}:{line}:{col + 1}: not valid XML") from None
-            except OSError as exc:
-                raise BackendError(f"{path}: cannot read the included file {name}: {exc.strerror or exc}") from None
-            if included.tag != "mujoco":
-                raise BackendError(f"{path}: included file {name} is not MJCF (its root is <{included.tag}>)")
+            included = _read_mjcf(file, f"{path}: included file {name}")
             expand_includes(included, folder, path, _open + (file,))
             parent.remove(child)
             for k, element in enumerate(list(included)):
