@@ -47,8 +47,8 @@ task press {
         y:  force touch
         az: velocity 0 rad/s
     } until {
-        y force > 0.8 * touch and y force < 1.2 * touch for 0.3 s => done
-        time > 3 s                                                => fail "could not settle at a light touch"
+        (y force > 0.8 * touch and y force < 1.2 * touch) for 0.3 s => done
+        time > 3 s                                                  => fail "could not settle at a light touch"
     }
 }
 

@@ -230,7 +230,26 @@ class _Moves:
         self.visit(node.cond, scope)
         if node.duration is not None:
             self.expect(node.duration, DURATION, scope, "a `for` duration")
+            self._line_for_reads_two_ways(node)
         self.visit(node.outcome, scope)
+
+    def _line_for_reads_two_ways(self, node: ast.UntilLine) -> None:
+        """`a or b for D`: the `for` that ends the line holds the whole line (as it did before
+        each comparison could have its own), where DESIGN §9's rule — a `for` belongs to the
+        comparison just before it — reads it as holding `b` alone. Say which it is."""
+        cond = node.cond
+        if not isinstance(cond, (ast.BoolOp, ast.Not)) or not self.text:
+            return
+        after = self.text[cond.span.end_pos:cond.span.end_pos + 200].lstrip()
+        if after.startswith(")"):  # `(a or b) for D`: written as holding the group
+            return
+        whole, duration = self.source(cond), self.source(node.duration)
+        last = cond
+        while isinstance(last, (ast.BoolOp, ast.Not)):
+            last = last.right if isinstance(last, ast.BoolOp) else last.operand
+        self.warn(node, f"`for {duration}` holds the whole line `{whole}`, not only `{self.source(last)}`",
+                  f"write `({whole}) for {duration}` to say so, or put the `for` in parentheses with the "
+                  f"comparison it belongs to: `… ({self.source(last)} for {duration})`", code="for-scope")
 
     def visit_Outcome(self, node: ast.Outcome, scope) -> None:
         if node.kind == "fail" and node.message is not None and not node.message.strip():

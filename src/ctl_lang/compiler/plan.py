@@ -198,7 +198,10 @@ class UntilPlan:
         if self.builtin is not None:
             return BUILTIN_ENDS[self.builtin]
         suffix = f" for {self.duration:g} s" if self.duration else ""
-        return cond_text(self.cond, tail=bool(suffix)) + suffix
+        text = cond_text(self.cond, tail=bool(suffix))
+        if suffix and isinstance(self.cond, (ast.BoolOp, ast.Not)):  # the `for` holds the whole line
+            text = f"({text})"
+        return text + suffix
 
     def to_json(self) -> dict:
         return {"line": self.line, "col": self.col, "condition": self.text,

@@ -177,6 +177,8 @@ def _outcome(o: ast.Outcome) -> str:
 def _until_line(line: ast.UntilLine) -> str:
     text = cond_text(line.cond, tail=True)
     if line.duration is not None:
+        if isinstance(line.cond, (ast.BoolOp, ast.Not)):  # the `for` holds the whole line: say so
+            text = f"({text})"
         text += f" for {expr_text(line.duration)}"
     return text
 
