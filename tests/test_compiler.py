@@ -176,7 +176,7 @@ def test_until_lines_keep_measurements_and_outcomes():
     text = move_text("x: velocity 5 mm/s\ny: force 5 N\naz: velocity 0 rad/s",
                      'until {\n  x displacement > 2 cm or time > 3 s => done\n  not (y force > 1 N) for 500 ms => fail "lost"\n}')
     until = plan_of(text).sequence[0].until
-    assert [u.text for u in until] == ["x displacement > 20 mm or time > 3 s", "not y force > 1 N for 0.5 s"]
+    assert [u.text for u in until] == ["x displacement > 20 mm or time > 3 s", "(not y force > 1 N) for 0.5 s"]
     assert [(u.outcome, u.message, u.duration) for u in until] == [("done", None, None), ("fail", "lost", 0.5)]
     assert until[0].line == 9 and isinstance(until[1].cond, ast.Not)
 
