@@ -1134,7 +1134,16 @@ class Lowerer:
         return pieces, min(r for r, _ in arcs), stylus
 
     def _contour_model(self, f: DirectionPlan, tr: DirectionPlan, speed: float, force: float, arcs):
-        """The tick-by-tick contour model of this move (cached: ``ctl check`` runs it too)."""
+        """The tick-by-tick contour model of this move: its pieces' errors (cached: ``ctl check``
+        runs it too)."""
+        return self._contour_run(f, tr, speed, force, arcs)[0]
+
+    def _contour_readings(self, f: DirectionPlan, tr: DirectionPlan, speed: float, force: float, arcs):
+        """The force the model's sensor reads at each tick past the lead-in (the same run)."""
+        return self._contour_run(f, tr, speed, force, arcs)[1]
+
+    def _contour_run(self, f: DirectionPlan, tr: DirectionPlan, speed: float, force: float, arcs):
+        """(pieces' errors, readings) of one run of the contour model, cached by its inputs."""
         pieces, _, stylus = arcs
         r = self.robot
         model = predict.ContourModel(stability.law_gains(f.law), f.compliance, stability.law_gains(tr.law),
@@ -1142,31 +1151,21 @@ class Lowerer:
         key = ("contour", tuple(pieces), speed, force, model)
         if key not in self._stability_cache:
             readings: list[float] = []
-            self._stability_cache[key] = predict.contour_errors(pieces, speed, force, model, readings=readings)
-            self._stability_cache[key + ("readings",)] = readings
+            errors = predict.contour_errors(pieces, speed, force, model, readings=readings)
+            self._stability_cache[key] = (errors, readings)
         return self._stability_cache[key]
 
-    def _contour_readings(self, f: DirectionPlan, tr: DirectionPlan, speed: float, force: float, arcs):
-        """The force the model's sensor reads at each tick past the lead-in (run with the model)."""
-        self._contour_model(f, tr, speed, force, arcs)
-        pieces, _, stylus = arcs
-        r = self.robot
-        model = predict.ContourModel(stability.law_gains(f.law), f.compliance, stability.law_gains(tr.law),
-                                     r.omega, r.zeta, r.period, r.loop_delay, r.damping, stylus, _hold(r))
-        return self._stability_cache[("contour", tuple(pieces), speed, force, model, "readings")]
-
     def _force_lines_that_fire(self, move: MovePlan, f: DirectionPlan, readings: list[float], f_d: float):
-        """(line, text, threshold, least force, held s) of each `until` line that waits for the
-        force of ``f`` to fall below a constant which the modelled force falls below, for longer
-        than the line's (or the comparison's) `for`."""
+        """(until line, threshold N, least force N, time below s) for each `until` line that
+        waits for the force of ``f`` to fall below a constant which the modelled force stays
+        below for longer than the line's (or the comparison's) `for`."""
         out = []
-        T = self.robot.period
-        least = min(readings) if readings else None
-        if least is None:
+        if not readings:
             return out
+        T = self.robot.period
+        least = min(readings)
         for u in move.until:
-            for compare, held in _force_comparisons(u.cond, f.name):
-                threshold = compare
+            for threshold, held in _force_comparisons(u.cond, f.name):
                 hold = max(held or 0.0, u.duration or 0.0)
                 if not least < threshold < f_d:
                     continue

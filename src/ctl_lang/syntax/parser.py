@@ -621,7 +621,7 @@ def parse_fast(text: str, tokens: Optional[list] = None) -> Optional[ast.Program
     inline.builder.grouped.clear()
     try:
         return _fast_parser().parse(text, tokens)
-    except (Fallback, _GluedKeyword, _TooDeep, RecursionError):
+    except (Fallback, _TooDeep, RecursionError):  # the full path reports them in its words
         return None
     finally:
         inline.depth.clear()
