@@ -201,3 +201,14 @@ def test_a_robot_models_delay_is_its_dead_time_modelled_not_added():
     sent.clear()
     execute(declared, Recording(), watchdog=0)
     assert sent[0][1] == sent[1][1] == 0.0 != sent[2][1]  # the program's own delay: added by ctl
+
+
+def test_a_robot_models_dead_time_beyond_twenty_periods_is_capped_and_said():
+    from ctl_lang.check import check
+    from ctl_lang.compiler import lower
+    from ctl_lang.syntax import parse
+    text = PROGRAM.replace("using PI", "using PI(speed = 5 %)")  # slow enough to stay stable
+    plan = lower(check(parse(text), text), {}, None, {"dead_time": 100})
+    assert plan.robot.dead_time == 20 and plan.robot.delay == 0
+    assert [w.message for w in plan.warnings] == ["the backend's robot model gives a dead time of 100 ticks; "
+                                                  "modelled as 20"]
