@@ -242,12 +242,15 @@ def test_check_json_records_have_every_documented_key(tmp_path, text, code):
 
 # ---- a task with a required argument, run by another task, is not warned about -----------------
 
+# a helper task with a required argument, run twice by another task with other arguments
+HELPER_TASK = ("param base = 6 N\n" + FRAME +
+               "task press(f, t = 0.5 s) {\n"
+               "    move compliantly in f { x: velocity 0 mm/s  y: force f  az: velocity 0 rad/s } until time > t\n}\n"
+               "task both(lo = base, hi) { run press(lo)  run press(hi, t = 1 s) }\nrun both(hi = 12 N)\n")
+
+
 def test_a_task_run_by_another_task_is_not_warned_about():
-    text = ("param base = 6 N\n" + FRAME +
-            "task press(f, t = 0.5 s) {\n"
-            "    move compliantly in f { x: velocity 0 mm/s  y: force f  az: velocity 0 rad/s } until time > t\n}\n"
-            "task both(lo = base, hi) { run press(lo)  run press(hi, t = 1 s) }\nrun both(hi = 12 N)\n")
-    plan = compile_program(text, "t.ctl")
+    plan = compile_program(HELPER_TASK, "t.ctl")
     # was: "task `press` is not compiled on its own: it is never run at top level ..."
     assert plan.warnings == [] and len(plan.sequence) == 2
     lone = compile_program(FRAME + "task lone(f) { run lone2 }\ntask lone2 { }\n", "t.ctl")
@@ -345,11 +348,7 @@ def _dangling(plan) -> list:
 
 
 def test_every_move_of_the_sequence_is_in_tasks_of_the_plan_json():
-    text = ("param base = 6 N\n" + FRAME +
-            "task press(f, t = 0.5 s) {\n"
-            "    move compliantly in f { x: velocity 0 mm/s  y: force f  az: velocity 0 rad/s } until time > t\n}\n"
-            "task both(lo = base, hi) { run press(lo)  run press(hi, t = 1 s) }\nrun both(hi = 12 N)\n")
-    plan = compile_program(text, "t.ctl")
+    plan = compile_program(HELPER_TASK, "t.ctl")
     # the sequence named task `press`, which `tasks` did not hold (DESIGN §7: tasks.NAME.moves)
     assert _dangling(plan) == []
     assert [m["directions"]["y"]["setpoint"] for m in plan.to_json()["tasks"]["press"]["moves"]] == [6.0]

@@ -5,8 +5,6 @@ messages for spatial mistakes, the compiler's warnings and predictions. Null bac
 run at all, except where MuJoCo is the point (kept to a fraction of a second of robot time)."""
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -30,6 +28,14 @@ FREE = {"x": "velocity 0 mm/s", "y": "velocity 0 mm/s", "z": "velocity 0 mm/s",
 def move(dirs: dict, frame: str = "f", until: str = "time > 1 s") -> str:
     body = "\n".join(f"    {d}: {v}" for d, v in {**FREE, **dirs}.items())
     return f"move compliantly in {frame} {{\n{body}\n}} until {until}\n"
+
+
+def on_world(tmp_path, world: str, body: str):
+    """``p.ctl`` in ``tmp_path``: ``body`` (the moves) on the world file ``world``, the robot and
+    a frame ``f`` fixed to the tool."""
+    path = tmp_path / "p.ctl"
+    path.write_text(f'world "{world}"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n" + body)
+    return path
 
 
 def run_null(text: str):
@@ -84,8 +90,7 @@ def test_an_mjcf_world_with_parameters_is_a_check_error_at_the_parameter(tmp_pat
 def test_an_xml_error_in_a_world_file_counts_columns_from_one(tmp_path, capsys):
     # expat's columns count from 0: `<geom …>` left open was reported at "line 4, column 4"
     (tmp_path / "bench.xml").write_text("<mujoco>\n  <worldbody>\n    <geom type='box'>\n  </worldbody>\n</mujoco>\n")
-    path = tmp_path / "p.ctl"
-    path.write_text('world "bench.xml"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n" + PRESS)
+    path = on_world(tmp_path, "bench.xml", PRESS)
     rc, _, err = ctl(capsys, "check", path)
     assert rc == 2
     assert err.startswith(f"{path}:1:1: world file bench.xml is not well-formed XML: mismatched tag "
@@ -94,8 +99,7 @@ def test_an_xml_error_in_a_world_file_counts_columns_from_one(tmp_path, capsys):
 
 def test_a_world_file_read_as_planar_says_how_its_space_is_told(tmp_path, capsys):
     (tmp_path / "bench.mjcf").write_text("<mujoco><worldbody/></mujoco>")
-    path = tmp_path / "p.ctl"
-    path.write_text('world "bench.mjcf"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n" + PRESS)
+    path = on_world(tmp_path, "bench.mjcf", PRESS)
     rc, _, err = ctl(capsys, "check", path)
     assert rc == 2
     assert "a world file is spatial when it is MJCF, named `….xml`" in err, err
@@ -105,8 +109,7 @@ def test_mujoco_refusing_a_world_file_is_said_on_one_line(tmp_path, capsys):
     pytest.importorskip("mujoco")
     (tmp_path / "bench.xml").write_text("<mujoco>\n  <worldbody>\n\n    <geom type='boxx' size='.1 .1 .01'/>\n"
                                         "  </worldbody>\n</mujoco>\n")
-    path = tmp_path / "p.ctl"
-    path.write_text('world "bench.xml"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n" + PRESS)
+    path = on_world(tmp_path, "bench.xml", PRESS)
     rc, _, err = ctl(capsys, "run", path, "--trace", tmp_path / "t.csv")
     assert rc == 2
     first = err.splitlines()[0]  # MuJoCo's own message had a line break and a blank line in it
@@ -346,10 +349,8 @@ def test_an_mjcf_world_includes_files_from_its_own_folder(tmp_path, capsys):
     (tmp_path / "part.xml").write_text('<mujoco><geom name="table" type="box" size="0.3 0.3 0.01" '
                                        'pos="0 0 0.0175"/></mujoco>')
     (tmp_path / "bench.xml").write_text('<mujoco><worldbody><include file="part.xml"/></worldbody></mujoco>')
-    path = tmp_path / "p.ctl"
-    path.write_text('world "bench.xml"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n"
-                    + move({"z": "force 5 N", "ax": "force 0 N*mm", "ay": "force 0 N*mm"},
-                           until="z force > 4 N"))
+    path = on_world(tmp_path, "bench.xml", move({"z": "force 5 N", "ax": "force 0 N*mm", "ay": "force 0 N*mm"},
+                                                until="z force > 4 N"))
     assert tmp_path.resolve() != __import__("pathlib").Path.cwd().resolve()
     rc, _, err = ctl(capsys, "run", path, "--trace", tmp_path / "t.csv", "--max-time", "3")
     assert rc == 0, err
@@ -373,7 +374,7 @@ def test_the_run_table_shows_the_tilts_of_a_move_that_ends_tilted():
     assert "ax deg" in tilted and "ay deg" not in tilted and "ax deg" not in level
 
 
-def test_mjcf_includes_nest_and_their_mistakes_are_named(tmp_path):
+def test_mjcf_includes_nest_and_their_mistakes_are_named(tmp_path, capsys):
     # an include inside an included file (and a worldbody that comes from one) is read as MuJoCo
     # reads it; a file that includes itself or is missing is a check error at the world
     import xml.etree.ElementTree as ET
@@ -391,9 +392,8 @@ def test_mjcf_includes_nest_and_their_mistakes_are_named(tmp_path):
     (tmp_path / "top.xml").write_text('<mujoco><include file="scene.xml"/></mujoco>')
     (tmp_path / "gone.xml").write_text('<mujoco><worldbody><include file="zz.xml"/></worldbody></mujoco>')
     for world, problem in (("top.xml", None), ("gone.xml", "included file zz.xml not found")):
-        path = tmp_path / f"{world}.ctl"
-        path.write_text(f'world "{world}"\n' + ROBOT + "frame f { origin at tool  orientation fixed to tool }\n"
-                        + move({"z": "force 5 N", "ax": "force 0 N*mm", "ay": "force 0 N*mm"}, until="z force > 4 N"))
-        proc = subprocess.run([sys.executable, "-m", "ctl_lang", "check", str(path)], capture_output=True, text=True)
-        assert (proc.returncode == 0) == (problem is None), proc.stderr
-        assert problem is None or problem in proc.stderr
+        path = on_world(tmp_path, world, move({"z": "force 5 N", "ax": "force 0 N*mm", "ay": "force 0 N*mm"},
+                                              until="z force > 4 N"))
+        rc, _, err = ctl(capsys, "check", path)
+        assert (rc == 0) == (problem is None), err
+        assert problem is None or problem in err
